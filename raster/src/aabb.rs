@@ -1,0 +1,127 @@
+//! Axis-aligned bounding boxes: the bounding volumes of objects, hierarchy nodes and
+//! occlusion queries.
+
+use glam::{Mat4, Vec3};
+
+/// An axis-aligned box `[min, max]`. The empty box has `min > max` on every axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box: the identity of [`Aabb::union`].
+    pub const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    pub fn new(min: Vec3, max: Vec3) -> Self {
+        Aabb { min, max }
+    }
+
+    /// The smallest box holding all `points`.
+    pub fn from_points<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> Self {
+        points
+            .into_iter()
+            .fold(Aabb::EMPTY, |b, p| b.union_point(*p))
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.min.cmpgt(self.max).any()
+    }
+
+    pub fn union(&self, o: &Aabb) -> Aabb {
+        Aabb::new(self.min.min(o.min), self.max.max(o.max))
+    }
+
+    pub fn union_point(&self, p: Vec3) -> Aabb {
+        Aabb::new(self.min.min(p), self.max.max(p))
+    }
+
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    pub fn extent(&self) -> Vec3 {
+        (self.max - self.min).max(Vec3::ZERO)
+    }
+
+    /// Surface area, the measure of the surface area heuristic (thesis 2.2.7).
+    pub fn surface_area(&self) -> f32 {
+        let e = self.extent();
+        2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+    }
+
+    pub fn volume(&self) -> f32 {
+        let e = self.extent();
+        e.x * e.y * e.z
+    }
+
+    pub fn contains_point(&self, p: Vec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    /// Whether `o` lies inside this box (boundaries included).
+    pub fn contains(&self, o: &Aabb) -> bool {
+        o.is_empty() || (o.min.cmpge(self.min).all() && o.max.cmple(self.max).all())
+    }
+
+    pub fn intersects(&self, o: &Aabb) -> bool {
+        self.min.cmple(o.max).all() && o.min.cmple(self.max).all()
+    }
+
+    /// The eight corners, bit i of the index choosing max on axis i.
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|i| {
+            Vec3::new(
+                if i & 1 == 0 { self.min.x } else { self.max.x },
+                if i & 2 == 0 { self.min.y } else { self.max.y },
+                if i & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
+
+    /// The box around this box after an affine transform.
+    pub fn transformed(&self, m: &Mat4) -> Aabb {
+        if self.is_empty() {
+            return *self;
+        }
+        Aabb::from_points(
+            self.corners()
+                .iter()
+                .map(|c| m.transform_point3(*c))
+                .collect::<Vec<_>>()
+                .iter(),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn union_and_containment() {
+        let a = Aabb::new(Vec3::ZERO, Vec3::ONE);
+        let b = Aabb::new(Vec3::splat(2.0), Vec3::splat(3.0));
+        let u = a.union(&b);
+        assert!(u.contains(&a) && u.contains(&b));
+        assert!(!a.intersects(&b));
+        assert_eq!(Aabb::EMPTY.union(&a), a);
+        assert!(Aabb::EMPTY.is_empty());
+        assert_eq!(u.surface_area(), 54.0);
+    }
+
+    #[test]
+    fn transformed_box_contains_transformed_corners() {
+        let a = Aabb::new(Vec3::new(-1.0, 0.0, 2.0), Vec3::new(1.0, 3.0, 4.0));
+        let m = Mat4::from_rotation_y(0.7) * Mat4::from_translation(Vec3::new(5.0, 1.0, 0.0));
+        let t = a.transformed(&m);
+        for c in a.corners() {
+            let p = m.transform_point3(c);
+            assert!(t.min.cmple(p + 1e-5).all() && t.max.cmpge(p - 1e-5).all());
+        }
+    }
+}

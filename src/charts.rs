@@ -1,0 +1,209 @@
+//! Charts as PNG and SVG with plotters: line charts, labelled scatter charts and
+//! histograms. The font is embedded (DejaVu Sans), so charts need no system fonts.
+
+use crate::error::{Error, Result};
+use crate::experiment::OutDir;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::sync::Once;
+
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const SIZE: (u32, u32) = (960, 600);
+
+/// One line of a line chart.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// What to draw.
+#[derive(Clone, Debug)]
+pub enum Chart {
+    Line {
+        title: String,
+        x_label: String,
+        y_label: String,
+        series: Vec<Series>,
+    },
+    /// Points with a text label each (speed against accuracy, one point per method).
+    Scatter {
+        title: String,
+        x_label: String,
+        y_label: String,
+        points: Vec<(String, f64, f64)>,
+    },
+    Histogram {
+        title: String,
+        x_label: String,
+        values: Vec<f64>,
+        bins: usize,
+    },
+}
+
+/// Writes `name.png` and `name.svg` into `out`.
+pub fn save(out: &OutDir, name: &str, chart: &Chart) -> Result<()> {
+    static FONT_ONCE: Once = Once::new();
+    FONT_ONCE.call_once(|| {
+        // The font is compiled in; if it could not be parsed the charts show no text.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let fail = |e: String| Error::new(format!("{name} chart"), e);
+    let svg_path = out.path(&format!("{name}.svg"))?;
+    {
+        let root = SVGBackend::new(&svg_path, SIZE).into_drawing_area();
+        draw(&root, chart).map_err(|e| fail(e.to_string()))?;
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area();
+        draw(&root, chart).map_err(|e| fail(e.to_string()))?;
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    let png = out.path(&format!("{name}.png"))?;
+    image::save_buffer(
+        &png,
+        &pixels,
+        SIZE.0,
+        SIZE.1,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| fail(e.to_string()))
+}
+
+type DrawResult<DB> =
+    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    match chart {
+        Chart::Line {
+            title,
+            x_label,
+            y_label,
+            series,
+        } => {
+            let pts = series.iter().flat_map(|s| s.points.iter().copied());
+            let (xr, yr) = ranges(pts);
+            let mut c = ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 24))
+                .margin(16)
+                .x_label_area_size(48)
+                .y_label_area_size(72)
+                .build_cartesian_2d(xr, yr)?;
+            c.configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            for (i, s) in series.iter().enumerate() {
+                let color = Palette99::pick(i).to_rgba();
+                c.draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    color.stroke_width(2),
+                ))?
+                .label(&s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+            c.configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
+        }
+        Chart::Scatter {
+            title,
+            x_label,
+            y_label,
+            points,
+        } => {
+            let (xr, yr) = ranges(points.iter().map(|p| (p.1, p.2)));
+            let mut c = ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 24))
+                .margin(16)
+                .x_label_area_size(48)
+                .y_label_area_size(72)
+                .build_cartesian_2d(xr, yr)?;
+            c.configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            c.draw_series(points.iter().enumerate().map(|(i, (label, x, y))| {
+                EmptyElement::at((*x, *y))
+                    + Circle::new((0, 0), 5, Palette99::pick(i).filled())
+                    + Text::new(label.clone(), (8, -8), ("sans-serif", 14))
+            }))?;
+        }
+        Chart::Histogram {
+            title,
+            x_label,
+            values,
+            bins,
+        } => {
+            let bins = (*bins).max(1);
+            let (lo, hi) = values
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let (lo, hi) = if lo.is_finite() {
+                (lo, if hi > lo { hi } else { lo + 1.0 })
+            } else {
+                (0.0, 1.0)
+            };
+            let width = (hi - lo) / bins as f64;
+            let mut counts = vec![0u32; bins];
+            for &v in values {
+                counts[(((v - lo) / width) as usize).min(bins - 1)] += 1;
+            }
+            let top = counts.iter().copied().max().unwrap_or(1).max(1);
+            let mut c = ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 24))
+                .margin(16)
+                .x_label_area_size(48)
+                .y_label_area_size(72)
+                .build_cartesian_2d(lo..hi, 0u32..top + top / 10 + 1)?;
+            c.configure_mesh()
+                .x_desc(x_label)
+                .y_desc("count")
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            c.draw_series(counts.iter().enumerate().map(|(i, &n)| {
+                let x0 = lo + i as f64 * width;
+                Rectangle::new([(x0, 0), (x0 + width, n)], BLUE.mix(0.6).filled())
+            }))?;
+        }
+    }
+    Ok(())
+}
+
+/// Axis ranges around points, padded, never empty.
+fn ranges(
+    points: impl Iterator<Item = (f64, f64)>,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let mut b = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for (x, y) in points.filter(|p| p.0.is_finite() && p.1.is_finite()) {
+        b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
+    }
+    let pad = |lo: f64, hi: f64| {
+        if !lo.is_finite() {
+            return 0.0..1.0;
+        }
+        let d = if hi > lo {
+            (hi - lo) * 0.05
+        } else {
+            lo.abs().max(1.0) * 0.1
+        };
+        (lo - d)..(hi + d)
+    };
+    (pad(b[0], b[1]), pad(b[2], b[3]))
+}

@@ -1,0 +1,34 @@
+//! # vislab
+//!
+//! A laboratory for visibility algorithms in real-time rendering, after O. Mattausch,
+//! *Visibility Computations for Real-Time Rendering in General 3D Environments*
+//! (TU Wien, 2010): scenes and walkthroughs, experiments, charts, the report and the CLI.
+//! The rasterizer lives in `vislab-raster`, the culling algorithms in `vislab-culling`,
+//! ambient occlusion in `vislab-ao`.
+
+pub mod charts;
+pub mod cli;
+pub mod error;
+pub mod experiment;
+pub mod obj;
+pub mod report;
+pub mod rng;
+pub mod scenes;
+pub mod walkthrough;
+
+pub use error::{Error, Result};
+
+use vislab_culling::{HierarchyParams, ObjectHierarchy};
+use vislab_raster::Scene;
+
+/// The culling hierarchy of `scene` at `frame` (dynamic objects at their place then).
+pub fn build_hierarchy(scene: &Scene, frame: u32, params: HierarchyParams) -> ObjectHierarchy {
+    let bounds: Vec<_> = scene.objects.iter().map(|o| o.bounds(frame)).collect();
+    let tris: Vec<u64> = scene
+        .objects
+        .iter()
+        .map(|o| o.mesh.triangle_count() as u64)
+        .collect();
+    let dynamic: Vec<bool> = scene.objects.iter().map(|o| o.is_dynamic()).collect();
+    ObjectHierarchy::build(&bounds, &tris, &dynamic, params)
+}

@@ -1,0 +1,238 @@
+//! The command line as a user meets it: exit codes, one-line errors, determinism.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn vislab(args: &[&str], threads: Option<&str>) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_vislab"));
+    c.args(args);
+    if let Some(t) = threads {
+        c.env("RAYON_NUM_THREADS", t);
+    }
+    c.output().expect("vislab runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vislab-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn malformed_obj_files_give_one_line_errors_with_exit_code_2() {
+    let dir = temp("obj");
+    let cases: &[(&str, &[u8], &str)] = &[
+        ("empty.obj", b"", "empty file"),
+        ("comments.obj", b"# nothing here\nv 0 0 0\n", "no faces"),
+        (
+            "binary.obj",
+            b"v 0 0 0\n\x00\x01\x02\xff",
+            ":2: binary data",
+        ),
+        ("latin1.obj", b"v 0 0 0\nv 1 0 0\n\xe9\n", ":3: binary data"),
+        (
+            "truncated.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2",
+            ":4: face needs at least 3 vertices",
+        ),
+        (
+            "shortv.obj",
+            b"v 0 0 0\nv 1 0\n",
+            ":2: 'v' needs 3 coordinates",
+        ),
+        (
+            "word.obj",
+            b"v 0 zero 0\n",
+            ":1: 'v': 'zero' is not a number",
+        ),
+        (
+            "nan.obj",
+            b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n",
+            ":2: 'v': coordinate 'NaN' is NaN or infinite",
+        ),
+        (
+            "inf.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n",
+            ":3: 'v': coordinate 'inf'",
+        ),
+        (
+            "range.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
+            ":4: face: vertex index 4 out of range",
+        ),
+        (
+            "zero.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+            ":4: face: vertex index 0 out of range",
+        ),
+        (
+            "negative.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
+            ":4: face: vertex index -4 out of range",
+        ),
+        (
+            "normal.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//2\n",
+            ":5: face: normal index 2 out of range",
+        ),
+    ];
+    for (name, bytes, expect) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let out = vislab(&["scene-info", "--scene", path.to_str().unwrap()], None);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: not one line: {err}");
+        assert!(err.starts_with("vislab: error: "), "{name}: {err}");
+        assert!(
+            err.contains(name),
+            "{name}: error does not name the file: {err}"
+        );
+        assert!(
+            err.contains(expect),
+            "{name}: expected '{expect}' in: {err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_valid_obj_loads_with_groups_as_objects() {
+    let dir = temp("ok");
+    let path = dir.join("two.obj");
+    std::fs::write(
+        &path,
+        "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\no b\nf 2 4 3\nf -1 -2 -3\n",
+    )
+    .unwrap();
+    let out = vislab(&["scene-info", "--scene", path.to_str().unwrap()], None);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["triangles"], 3);
+    assert_eq!(v["objects"], 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_arguments_exit_with_code_2() {
+    for args in [
+        &["scene-info", "--scene", "atlantis"][..],
+        &["scene-info", "--scene", "city", "--scale", "huge"],
+        &["scene-info", "--scene", "city", "--seed", "-3"],
+        &["scene-info", "--scene", "/no/such/file.obj"],
+        &["frobnicate"],
+    ] {
+        let out = vislab(args, None);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(
+            stderr(&out).lines().count(),
+            1,
+            "{args:?}: {}",
+            stderr(&out)
+        );
+    }
+}
+
+#[test]
+fn scene_info_is_deterministic_across_runs_and_thread_counts() {
+    for scene in ["city", "powerplant", "office", "cathedral"] {
+        let args = [
+            "scene-info",
+            "--scene",
+            scene,
+            "--scale",
+            "tiny",
+            "--seed",
+            "7",
+        ];
+        let runs: Vec<Output> = [None, None, Some("1"), Some("2")]
+            .iter()
+            .map(|t| vislab(&args, *t))
+            .collect();
+        assert!(runs[0].status.success());
+        let v: serde_json::Value = serde_json::from_slice(&runs[0].stdout).unwrap();
+        let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "scene",
+                "scale",
+                "seed",
+                "triangles",
+                "objects",
+                "bvh_nodes",
+                "bounds",
+                "hash"
+            ]
+        );
+        for r in &runs[1..] {
+            assert_eq!(
+                r.stdout, runs[0].stdout,
+                "{scene}: output differs between runs"
+            );
+        }
+    }
+    // A different seed changes a seeded scene.
+    let a = vislab(
+        &[
+            "scene-info",
+            "--scene",
+            "city",
+            "--scale",
+            "tiny",
+            "--seed",
+            "1",
+        ],
+        None,
+    );
+    let b = vislab(
+        &[
+            "scene-info",
+            "--scene",
+            "city",
+            "--scale",
+            "tiny",
+            "--seed",
+            "2",
+        ],
+        None,
+    );
+    assert_ne!(a.stdout, b.stdout);
+}
+
+#[test]
+fn paths_round_trip_through_files() {
+    let dir = temp("paths");
+    let out = vislab(
+        &[
+            "paths",
+            "--scene",
+            "city",
+            "--scale",
+            "tiny",
+            "--out",
+            dir.to_str().unwrap(),
+            "--force",
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let listing = String::from_utf8_lossy(&out.stdout);
+    for name in [
+        "city/street",
+        "city/rooftop",
+        "city/turns",
+        "auto/orbit",
+        "auto/fly",
+    ] {
+        assert!(listing.contains(name), "{name} missing from {listing}");
+    }
+    let text = std::fs::read_to_string(dir.join("city_street.path")).unwrap();
+    assert!(text.starts_with("# vislab camera path"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
