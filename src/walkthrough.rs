@@ -127,9 +127,11 @@ impl CameraPath {
                         target: Vec3::new(v[3], v[4], v[5]),
                     });
                 }
-                other => return Err(err(format!(
+                other => {
+                    return Err(err(format!(
                     "unknown statement '{other}' (expected name, frames, fov, near, far or key)"
-                ))),
+                )))
+                }
             }
         }
         path.validate(source)?;

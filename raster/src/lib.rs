@@ -1,12 +1,25 @@
 //! # vislab-raster
 //!
-//! The "GPU" of vislab: the scene model, cameras and frusta, and (growing) an exact
-//! tile-based z-buffer rasterizer with occlusion queries and G-buffers.
+//! The "GPU" of vislab: the scene model, cameras and frusta, and an exact tile-based
+//! z-buffer rasterizer with occlusion queries and G-buffers:
+//!
+//! - [`clip`]: homogeneous clipping against near, far and a guard band;
+//! - [`setup`]: fixed-point triangle setup (8 sub-pixel bits, top-left rule);
+//! - [`rasterizer`]: binning into tiles, parallel in-order tile execution, hierarchical
+//!   z, depth / id / G-buffer draws and exact occlusion-query counts;
+//! - [`images`]: PNG and EXR output.
 
 pub mod aabb;
 pub mod camera;
+pub mod clip;
+pub mod images;
+pub mod rasterizer;
 pub mod scene;
+pub mod setup;
 
 pub use aabb::Aabb;
 pub use camera::{Camera, Containment, Frustum};
+pub use rasterizer::{
+    Channels, Frame, QueryId, QueryMode, RasterStats, Rasterizer, NO_OBJECT, TILE,
+};
 pub use scene::{Animation, Material, Mesh, Motion, Object, Scene, FPS};

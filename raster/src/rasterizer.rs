@@ -1,0 +1,629 @@
+//! The tile-based z-buffer rasterizer.
+//!
+//! The screen is cut into square tiles of [`TILE`] pixels, each owning its slice of every
+//! buffer. Draws and occlusion queries are recorded in order: each triangle is
+//! transformed, clipped and set up at once, and its index appended to the bin of every
+//! tile its bounding box touches. [`Rasterizer::flush`] then runs all tiles in parallel
+//! (rayon), each executing its bin in recorded order, so every query counts exactly what
+//! a strictly sequential z-buffer gives at its point of the stream, and the result does
+//! not depend on the thread count.
+//!
+//! Hierarchical z: each tile keeps an upper bound of its depths. A triangle or a query
+//! box whose nearest depth is not in front of it cannot pass the LESS test anywhere in
+//! the tile and is skipped. The bound is refreshed lazily (depths only decrease, so a
+//! stale bound is still conservative).
+
+use crate::aabb::Aabb;
+use crate::clip::{clip_triangle, guard, ClipVertex};
+use crate::setup::{setup, AttrPlanes, Rejected, ScreenTri};
+use crate::Mesh;
+use glam::{Mat4, Vec3};
+use rayon::prelude::*;
+
+/// Tile side in pixels.
+pub const TILE: u32 = 64;
+/// Object id of pixels no draw has covered.
+pub const NO_OBJECT: u32 = u32::MAX;
+const QUERY_BIT: u32 = 1 << 31;
+/// Draws into a tile between refreshes of its depth bound.
+const HIZ_REFRESH: u32 = 32;
+
+/// Which buffers a frame keeps besides depth.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Channels {
+    /// Object ids per pixel (ground truth for culling).
+    pub ids: bool,
+    /// The full G-buffer: ids, eye-linear depth, normal, material, 3D motion.
+    pub gbuffer: bool,
+}
+
+/// How a query reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QueryMode {
+    /// The exact number of passing samples.
+    Count,
+    /// 1 if any sample passes, else 0; tiles stop at the first passing sample.
+    Any,
+}
+
+/// A query issued in the current frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct QueryId(pub u32);
+
+/// Counters of one frame (or one flush).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RasterStats {
+    pub triangles: u64,
+    /// Triangles with a NaN or infinite vertex, skipped.
+    pub nan_triangles: u64,
+    pub culled_triangles: u64,
+    /// Samples covered by drawn triangles (depth tested).
+    pub fragments: u64,
+    /// Samples that passed the depth test and were written.
+    pub written: u64,
+    /// Samples covered by query boxes.
+    pub query_fragments: u64,
+    /// (tile, triangle or box) pairs skipped by hierarchical z.
+    pub hiz_rejects: u64,
+}
+
+impl std::ops::AddAssign for RasterStats {
+    fn add_assign(&mut self, o: Self) {
+        self.triangles += o.triangles;
+        self.nan_triangles += o.nan_triangles;
+        self.culled_triangles += o.culled_triangles;
+        self.fragments += o.fragments;
+        self.written += o.written;
+        self.query_fragments += o.query_fragments;
+        self.hiz_rejects += o.hiz_rejects;
+    }
+}
+
+/// Per-triangle data a G-buffer write needs.
+#[derive(Clone, Copy, Debug)]
+struct Shading {
+    object: u32,
+    material: u32,
+    normal: Vec3,
+    planes: AttrPlanes,
+    dynamic: bool,
+}
+
+#[derive(Clone, Debug)]
+struct Query {
+    tris: std::ops::Range<u32>,
+    z_min: f32,
+    mode: QueryMode,
+    result: Option<u64>,
+}
+
+/// One tile's buffers.
+#[derive(Clone, Debug)]
+struct Tile {
+    x0: i32,
+    y0: i32,
+    w: i32,
+    h: i32,
+    depth: Vec<f32>,
+    z_max: f32,
+    writes_since_refresh: u32,
+    ids: Vec<u32>,
+    linear_depth: Vec<f32>,
+    normal: Vec<Vec3>,
+    material: Vec<u32>,
+    motion: Vec<Vec3>,
+    bin: Vec<u32>,
+    query_counts: Vec<(u32, u64)>,
+    stats: RasterStats,
+}
+
+/// The rasterizer; see the module documentation.
+pub struct Rasterizer {
+    width: u32,
+    height: u32,
+    channels: Channels,
+    tiles: Vec<Tile>,
+    tiles_x: u32,
+    view_proj: Mat4,
+    view: Mat4,
+    tris: Vec<ScreenTri>,
+    shading: Vec<Shading>,
+    queries: Vec<Query>,
+    stats: RasterStats,
+    clip_scratch: Vec<ClipVertex>,
+    verts: Vec<ClipVertex>,
+}
+
+/// A finished frame's buffers, row-major from the top-left pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    /// NDC depth in [0, 1]; 1 where nothing was drawn.
+    pub depth: Vec<f32>,
+    /// Object ids, [`NO_OBJECT`] for background (empty without ids or G-buffer).
+    pub ids: Vec<u32>,
+    /// Eye-linear depth (distance along the view axis); infinite for background.
+    pub linear_depth: Vec<f32>,
+    pub normal: Vec<Vec3>,
+    pub material: Vec<u32>,
+    /// World-space 3D motion `p_old − p_new` (thesis 5.2.2).
+    pub motion: Vec<Vec3>,
+}
+
+impl Rasterizer {
+    /// A rasterizer for `width` × `height` pixels (both ≥ 1).
+    pub fn new(width: u32, height: u32, channels: Channels) -> Rasterizer {
+        let (tx, ty) = (width.div_ceil(TILE), height.div_ceil(TILE));
+        let full = channels.gbuffer;
+        let tiles = (0..tx * ty)
+            .map(|i| {
+                let (x0, y0) = ((i % tx) * TILE, (i / tx) * TILE);
+                let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
+                let n = (w * h) as usize;
+                let sized = |on: bool| if on { n } else { 0 };
+                Tile {
+                    x0: x0 as i32,
+                    y0: y0 as i32,
+                    w: w as i32,
+                    h: h as i32,
+                    depth: vec![1.0; n],
+                    z_max: 1.0,
+                    writes_since_refresh: 0,
+                    ids: vec![NO_OBJECT; sized(channels.ids || full)],
+                    linear_depth: vec![f32::INFINITY; sized(full)],
+                    normal: vec![Vec3::ZERO; sized(full)],
+                    material: vec![0; sized(full)],
+                    motion: vec![Vec3::ZERO; sized(full)],
+                    bin: Vec::new(),
+                    query_counts: Vec::new(),
+                    stats: RasterStats::default(),
+                }
+            })
+            .collect();
+        Rasterizer {
+            width,
+            height,
+            channels,
+            tiles,
+            tiles_x: tx,
+            view_proj: Mat4::IDENTITY,
+            view: Mat4::IDENTITY,
+            tris: Vec::new(),
+            shading: Vec::new(),
+            queries: Vec::new(),
+            stats: RasterStats::default(),
+            clip_scratch: Vec::new(),
+            verts: Vec::new(),
+        }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Bytes the buffers of a `width` × `height` frame with `channels` take, so callers
+    /// can refuse sizes before allocating.
+    pub fn buffer_bytes(width: u32, height: u32, channels: Channels) -> u64 {
+        let per_pixel = 4 + if channels.gbuffer {
+            4 + 4 + 12 + 4 + 12
+        } else if channels.ids {
+            4
+        } else {
+            0
+        };
+        width as u64 * height as u64 * per_pixel
+    }
+
+    /// Starts a frame: clears every buffer and forgets queries.
+    pub fn begin_frame(&mut self, view: Mat4, projection: Mat4) {
+        self.view = view;
+        self.view_proj = projection * view;
+        self.tris.clear();
+        self.shading.clear();
+        self.queries.clear();
+        self.stats = RasterStats::default();
+        self.tiles.par_iter_mut().for_each(|t| {
+            t.depth.fill(1.0);
+            t.z_max = 1.0;
+            t.writes_since_refresh = 0;
+            t.ids.fill(NO_OBJECT);
+            t.linear_depth.fill(f32::INFINITY);
+            t.normal.fill(Vec3::ZERO);
+            t.material.fill(0);
+            t.motion.fill(Vec3::ZERO);
+            t.bin.clear();
+            t.query_counts.clear();
+            t.stats = RasterStats::default();
+        });
+    }
+
+    /// Records a draw of `mesh` with object-to-world `model`; `previous_model` (for
+    /// dynamic objects) gives the motion vectors. Back faces are culled when asked.
+    pub fn draw(
+        &mut self,
+        mesh: &Mesh,
+        model: &Mat4,
+        previous_model: Option<&Mat4>,
+        object: u32,
+        material: u32,
+        cull_back: bool,
+    ) {
+        let mvp = self.view_proj * *model;
+        let attrs = self.channels.gbuffer;
+        self.verts.clear();
+        self.verts.extend(mesh.positions.iter().map(|&p| {
+            let motion = match previous_model {
+                Some(prev) if attrs => prev.transform_point3(p) - model.transform_point3(p),
+                _ => Vec3::ZERO,
+            };
+            ClipVertex {
+                pos: mvp * p.extend(1.0),
+                attr: motion.to_array(),
+            }
+        }));
+        let verts = std::mem::take(&mut self.verts);
+        for t in &mesh.triangles {
+            if t.iter().any(|&i| i as usize >= verts.len()) {
+                self.stats.nan_triangles += 1;
+                continue;
+            }
+            let tri = t.map(|i| verts[i as usize]);
+            let normal = if attrs {
+                let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
+                (b - a).cross(c - a).normalize_or_zero()
+            } else {
+                Vec3::ZERO
+            };
+            let shade = Shading {
+                object,
+                material,
+                normal,
+                planes: AttrPlanes::default(),
+                dynamic: previous_model.is_some(),
+            };
+            self.push_triangle([tri[0], tri[1], tri[2]], cull_back, Some(shade));
+        }
+        self.verts = verts;
+    }
+
+    /// Records an occlusion query over `boxes` (world space): their front faces are
+    /// rasterized against the depth buffer at this point of the stream, without writes;
+    /// a multi-query counts the samples of all its boxes together.
+    pub fn query(&mut self, boxes: &[Aabb], mode: QueryMode) -> QueryId {
+        let id = self.queries.len() as u32;
+        let start = self.tris.len() as u32;
+        for b in boxes {
+            let c = b.corners().map(|p| ClipVertex {
+                pos: self.view_proj * p.extend(1.0),
+                attr: [0.0; 3],
+            });
+            for q in BOX_QUADS {
+                self.push_query_triangle([c[q[0]], c[q[1]], c[q[2]]]);
+                self.push_query_triangle([c[q[0]], c[q[2]], c[q[3]]]);
+            }
+        }
+        let tris = start..self.tris.len() as u32;
+        let z_min = self.tris[tris.start as usize..tris.end as usize]
+            .iter()
+            .map(|t| t.z_min)
+            .fold(f32::INFINITY, f32::min);
+        let mut seen = vec![false; self.tiles.len()];
+        for i in tris.clone() {
+            for tile in tiles_of(&self.tris[i as usize], self.tiles_x) {
+                if !seen[tile] {
+                    seen[tile] = true;
+                    self.tiles[tile].bin.push(QUERY_BIT | id);
+                }
+            }
+        }
+        self.queries.push(Query {
+            tris,
+            z_min,
+            mode,
+            result: None,
+        });
+        QueryId(id)
+    }
+
+    /// Runs all recorded work.
+    pub fn flush(&mut self) {
+        if self.tiles.iter().all(|t| t.bin.is_empty()) {
+            return;
+        }
+        let (tris, shading, queries) = (&self.tris, &self.shading, &self.queries);
+        let gbuffer = self.channels.gbuffer;
+        let ids = self.channels.ids || gbuffer;
+        self.tiles
+            .par_iter_mut()
+            .for_each(|t| t.run(tris, shading, queries, ids, gbuffer));
+        let mut counts = vec![0u64; self.queries.len()];
+        for t in &mut self.tiles {
+            for &(q, n) in &t.query_counts {
+                counts[q as usize] += n;
+            }
+            t.query_counts.clear();
+            t.bin.clear();
+            self.stats += std::mem::take(&mut t.stats);
+        }
+        for (q, n) in self.queries.iter_mut().zip(counts) {
+            if q.result.is_none() {
+                q.result = Some(match q.mode {
+                    QueryMode::Count => n,
+                    QueryMode::Any => (n > 0) as u64,
+                });
+            }
+        }
+    }
+
+    /// The result of a query, flushing first if it has not run yet.
+    pub fn result(&mut self, q: QueryId) -> u64 {
+        if self.queries[q.0 as usize].result.is_none() {
+            self.flush();
+        }
+        self.queries[q.0 as usize].result.unwrap_or(0)
+    }
+
+    /// Whether a query has run (its result is known without flushing).
+    pub fn is_done(&self, q: QueryId) -> bool {
+        self.queries[q.0 as usize].result.is_some()
+    }
+
+    /// Counters so far this frame (flushes).
+    pub fn stats(&mut self) -> RasterStats {
+        self.flush();
+        self.stats
+    }
+
+    /// The frame's buffers, row-major (flushes).
+    pub fn frame(&mut self) -> Frame {
+        self.flush();
+        let n = (self.width * self.height) as usize;
+        let full = self.channels.gbuffer;
+        let ids = self.channels.ids || full;
+        let sized = |on: bool| if on { n } else { 0 };
+        let mut f = Frame {
+            width: self.width,
+            height: self.height,
+            depth: vec![1.0; n],
+            ids: vec![NO_OBJECT; sized(ids)],
+            linear_depth: vec![f32::INFINITY; sized(full)],
+            normal: vec![Vec3::ZERO; sized(full)],
+            material: vec![0; sized(full)],
+            motion: vec![Vec3::ZERO; sized(full)],
+        };
+        for t in &self.tiles {
+            for y in 0..t.h {
+                let dst = ((t.y0 + y) as u32 * self.width + t.x0 as u32) as usize;
+                let src = (y * t.w) as usize;
+                let len = t.w as usize;
+                f.depth[dst..dst + len].copy_from_slice(&t.depth[src..src + len]);
+                if ids {
+                    f.ids[dst..dst + len].copy_from_slice(&t.ids[src..src + len]);
+                }
+                if full {
+                    f.linear_depth[dst..dst + len].copy_from_slice(&t.linear_depth[src..src + len]);
+                    f.normal[dst..dst + len].copy_from_slice(&t.normal[src..src + len]);
+                    f.material[dst..dst + len].copy_from_slice(&t.material[src..src + len]);
+                    f.motion[dst..dst + len].copy_from_slice(&t.motion[src..src + len]);
+                }
+            }
+        }
+        f
+    }
+
+    fn push_triangle(&mut self, tri: [ClipVertex; 3], cull_back: bool, shade: Option<Shading>) {
+        self.stats.triangles += 1;
+        if tri.iter().any(|v| !v.pos.is_finite()) {
+            self.stats.nan_triangles += 1;
+            return;
+        }
+        let g = guard(self.width, self.height);
+        let mut poly = std::mem::take(&mut self.clip_scratch);
+        clip_triangle(tri, g, &mut poly);
+        for k in 1..poly.len().saturating_sub(1) {
+            let attrs = shade.is_some() && self.channels.gbuffer;
+            match setup(
+                [&poly[0], &poly[k], &poly[k + 1]],
+                self.width,
+                self.height,
+                cull_back,
+                attrs,
+            ) {
+                Ok((st, planes)) => {
+                    let index = self.tris.len() as u32;
+                    self.tris.push(st);
+                    if let Some(mut s) = shade {
+                        s.planes = planes;
+                        self.shading.push(s);
+                    } else {
+                        self.shading.push(Shading {
+                            object: NO_OBJECT,
+                            material: 0,
+                            normal: Vec3::ZERO,
+                            planes,
+                            dynamic: false,
+                        });
+                    }
+                    if shade.is_some() {
+                        for tile in tiles_of(&st, self.tiles_x) {
+                            self.tiles[tile].bin.push(index);
+                        }
+                    }
+                }
+                Err(Rejected::BackFacing) => self.stats.culled_triangles += 1,
+                Err(Rejected::Degenerate | Rejected::Offscreen) => {}
+            }
+        }
+        self.clip_scratch = poly;
+    }
+
+    fn push_query_triangle(&mut self, tri: [ClipVertex; 3]) {
+        let before = self.stats;
+        self.push_triangle(tri, true, None);
+        // Query boxes do not count as drawn triangles.
+        self.stats.triangles = before.triangles;
+        self.stats.culled_triangles = before.culled_triangles;
+    }
+}
+
+/// The tiles a triangle's bounding box touches.
+fn tiles_of(t: &ScreenTri, tiles_x: u32) -> impl Iterator<Item = usize> {
+    let [x0, y0, x1, y1] = t.bbox;
+    let (tx0, ty0) = (x0 as u32 / TILE, y0 as u32 / TILE);
+    let (tx1, ty1) = ((x1 as u32 - 1) / TILE, (y1 as u32 - 1) / TILE);
+    (ty0..=ty1).flat_map(move |ty| (tx0..=tx1).map(move |tx| (ty * tiles_x + tx) as usize))
+}
+
+/// Box faces as corner quads (bit 0 = x, bit 1 = y, bit 2 = z), counter-clockwise from
+/// outside, so back-face culling leaves the faces toward the eye.
+const BOX_QUADS: [[usize; 4]; 6] = [
+    [0, 4, 6, 2],
+    [1, 3, 7, 5],
+    [0, 1, 5, 4],
+    [2, 6, 7, 3],
+    [0, 2, 3, 1],
+    [4, 5, 7, 6],
+];
+
+impl Tile {
+    fn run(
+        &mut self,
+        tris: &[ScreenTri],
+        shading: &[Shading],
+        queries: &[Query],
+        ids: bool,
+        gbuffer: bool,
+    ) {
+        let bin = std::mem::take(&mut self.bin);
+        for &item in &bin {
+            if item & QUERY_BIT != 0 {
+                let q = &queries[(item & !QUERY_BIT) as usize];
+                if q.result.is_some() {
+                    continue;
+                }
+                self.refresh_z_max();
+                if q.z_min >= self.z_max {
+                    self.stats.hiz_rejects += 1;
+                    self.query_counts.push((item & !QUERY_BIT, 0));
+                    continue;
+                }
+                let mut n = 0;
+                for i in q.tris.clone() {
+                    n += self.count(&tris[i as usize], q.mode == QueryMode::Any && n == 0);
+                    if q.mode == QueryMode::Any && n > 0 {
+                        break;
+                    }
+                }
+                self.stats.query_fragments += n;
+                self.query_counts.push((item & !QUERY_BIT, n));
+            } else {
+                let t = &tris[item as usize];
+                if self.writes_since_refresh >= HIZ_REFRESH {
+                    self.refresh_z_max();
+                }
+                if t.z_min >= self.z_max {
+                    self.stats.hiz_rejects += 1;
+                    continue;
+                }
+                self.draw(t, &shading[item as usize], ids, gbuffer);
+            }
+        }
+        self.bin = bin;
+    }
+
+    fn refresh_z_max(&mut self) {
+        if self.writes_since_refresh > 0 {
+            self.z_max = self.depth.iter().copied().fold(0.0, f32::max);
+            self.writes_since_refresh = 0;
+        }
+    }
+
+    /// The pixel span of `t` inside this tile: `[x0, y0, x1, y1)` in screen pixels.
+    fn span(&self, t: &ScreenTri) -> Option<[i32; 4]> {
+        let x0 = t.bbox[0].max(self.x0);
+        let y0 = t.bbox[1].max(self.y0);
+        let x1 = t.bbox[2].min(self.x0 + self.w);
+        let y1 = t.bbox[3].min(self.y0 + self.h);
+        (x0 < x1 && y0 < y1).then_some([x0, y0, x1, y1])
+    }
+
+    fn draw(&mut self, t: &ScreenTri, s: &Shading, ids: bool, gbuffer: bool) {
+        let Some([x0, y0, x1, y1]) = self.span(t) else {
+            return;
+        };
+        let [e0, e1, e2] = t.edges;
+        let (s0, s1, s2) = (e0.step_x(), e1.step_x(), e2.step_x());
+        let mut written = false;
+        for py in y0..y1 {
+            let (mut w0, mut w1, mut w2) = (e0.at(x0, py), e1.at(x0, py), e2.at(x0, py));
+            let row = ((py - self.y0) * self.w) as usize;
+            for px in x0..x1 {
+                if (w0 | w1 | w2) >= 0 {
+                    self.stats.fragments += 1;
+                    let z = t.z.at(px, py) as f32;
+                    let i = row + (px - self.x0) as usize;
+                    if z < self.depth[i] {
+                        self.depth[i] = z;
+                        written = true;
+                        self.stats.written += 1;
+                        if ids {
+                            self.ids[i] = s.object;
+                        }
+                        if gbuffer {
+                            let inv_w = s.planes.inv_w.at(px, py);
+                            self.linear_depth[i] = (1.0 / inv_w) as f32;
+                            self.normal[i] = s.normal;
+                            self.material[i] = s.material;
+                            self.motion[i] = if s.dynamic {
+                                Vec3::from_array(
+                                    s.planes.motion_w.map(|p| (p.at(px, py) / inv_w) as f32),
+                                )
+                            } else {
+                                Vec3::ZERO
+                            };
+                        }
+                    }
+                }
+                w0 += s0;
+                w1 += s1;
+                w2 += s2;
+            }
+        }
+        if written {
+            self.writes_since_refresh += 1;
+        }
+    }
+
+    /// Samples of `t` in this tile that pass the depth test; with `any`, stops at one.
+    fn count(&self, t: &ScreenTri, any: bool) -> u64 {
+        let Some([x0, y0, x1, y1]) = self.span(t) else {
+            return 0;
+        };
+        let [e0, e1, e2] = t.edges;
+        let (s0, s1, s2) = (e0.step_x(), e1.step_x(), e2.step_x());
+        let mut n = 0;
+        for py in y0..y1 {
+            let (mut w0, mut w1, mut w2) = (e0.at(x0, py), e1.at(x0, py), e2.at(x0, py));
+            let row = ((py - self.y0) * self.w) as usize;
+            for px in x0..x1 {
+                if (w0 | w1 | w2) >= 0
+                    && (t.z.at(px, py) as f32) < self.depth[row + (px - self.x0) as usize]
+                {
+                    n += 1;
+                    if any {
+                        return n;
+                    }
+                }
+                w0 += s0;
+                w1 += s1;
+                w2 += s2;
+            }
+        }
+        n
+    }
+}

@@ -1,0 +1,167 @@
+//! Triangle setup in fixed point: vertices snapped to 1/256 pixel ([`SUBPIXEL_BITS`]),
+//! integer edge functions with the top-left fill rule, so a shared edge covers every
+//! sample exactly once (watertight), and attribute planes for depth and G-buffer data.
+//!
+//! Samples lie at pixel centres. An edge function is `E(p) = a·p.x + b·p.y + c` over
+//! fixed-point sample positions; a sample is inside when all three are ≥ 0. Samples
+//! exactly on an edge belong to the triangle only if the edge is a top or left edge
+//! (an antisymmetric rule, which is what makes shared edges watertight); for the other
+//! edges `c` is lowered by one.
+
+use crate::clip::ClipVertex;
+
+pub const SUBPIXEL_BITS: u32 = 8;
+const ONE: i64 = 1 << SUBPIXEL_BITS;
+const HALF: i64 = ONE / 2;
+
+/// An affine function of the pixel-centre position: `v = a·x + b·y + c`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Plane {
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+}
+
+impl Plane {
+    /// The value at the centre of pixel (`px`, `py`).
+    #[inline(always)]
+    pub fn at(&self, px: i32, py: i32) -> f64 {
+        self.a * (px as f64 + 0.5) + self.b * (py as f64 + 0.5) + self.c
+    }
+
+    fn through(x: [f64; 3], y: [f64; 3], v: [f64; 3]) -> Plane {
+        let det = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+        let a = ((v[1] - v[0]) * (y[2] - y[0]) - (v[2] - v[0]) * (y[1] - y[0])) / det;
+        let b = ((x[1] - x[0]) * (v[2] - v[0]) - (x[2] - x[0]) * (v[1] - v[0])) / det;
+        Plane {
+            a,
+            b,
+            c: v[0] - a * x[0] - b * y[0],
+        }
+    }
+}
+
+/// An integer edge function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Edge {
+    pub a: i64,
+    pub b: i64,
+    pub c: i64,
+}
+
+impl Edge {
+    /// The value at the centre of pixel (`px`, `py`).
+    #[inline(always)]
+    pub fn at(&self, px: i32, py: i32) -> i64 {
+        self.a * (px as i64 * ONE + HALF) + self.b * (py as i64 * ONE + HALF) + self.c
+    }
+
+    /// The change per pixel step in x.
+    #[inline(always)]
+    pub fn step_x(&self) -> i64 {
+        self.a * ONE
+    }
+}
+
+/// A triangle ready for rasterization.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScreenTri {
+    pub edges: [Edge; 3],
+    /// Pixel bounds `[x0, y0, x1, y1)`, clipped to the viewport.
+    pub bbox: [i32; 4],
+    /// NDC depth in [0, 1].
+    pub z: Plane,
+    pub z_min: f32,
+}
+
+/// Perspective-correct attribute planes of a triangle, for G-buffers: `1/w` and the
+/// motion vector divided by w (so `motion = plane / (1/w)`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AttrPlanes {
+    pub inv_w: Plane,
+    pub motion_w: [Plane; 3],
+}
+
+/// Why a triangle produced nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rejected {
+    Degenerate,
+    BackFacing,
+    Offscreen,
+}
+
+/// Sets up one triangle of already clipped clip-space vertices for a `width` × `height`
+/// viewport. With `cull_back`, triangles facing away (clockwise in NDC) are rejected.
+pub fn setup(
+    v: [&ClipVertex; 3],
+    width: u32,
+    height: u32,
+    cull_back: bool,
+    attrs: bool,
+) -> Result<(ScreenTri, AttrPlanes), Rejected> {
+    let (w, h) = (width as f64, height as f64);
+    let mut fx = [0i64; 3];
+    let mut fy = [0i64; 3];
+    let mut z = [0f64; 3];
+    for i in 0..3 {
+        let p = v[i].pos;
+        let inv = 1.0 / p.w as f64;
+        let sx = (p.x as f64 * inv * 0.5 + 0.5) * w;
+        let sy = (0.5 - p.y as f64 * inv * 0.5) * h;
+        fx[i] = (sx * ONE as f64).round() as i64;
+        fy[i] = (sy * ONE as f64).round() as i64;
+        z[i] = (p.z as f64 * inv).clamp(0.0, 1.0);
+    }
+    // Twice the signed area in y-down screen space; counter-clockwise in NDC is negative.
+    let area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fx[2] - fx[0]) * (fy[1] - fy[0]);
+    if area == 0 {
+        return Err(Rejected::Degenerate);
+    }
+    if cull_back && area > 0 {
+        return Err(Rejected::BackFacing);
+    }
+    // Order the vertices so the inside is where all edge functions are positive.
+    let order = if area < 0 { [0, 1, 2] } else { [0, 2, 1] };
+    let (x, y) = (order.map(|i| fx[i]), order.map(|i| fy[i]));
+    let edges = [(0, 1), (1, 2), (2, 0)].map(|(i, j)| {
+        let a = y[j] - y[i];
+        let b = x[i] - x[j];
+        let top_left = a < 0 || (a == 0 && b > 0);
+        let c = -a * x[i] - b * y[i] - if top_left { 0 } else { 1 };
+        Edge { a, b, c }
+    });
+    let min_x = (x[0].min(x[1]).min(x[2]) - HALF + ONE - 1) >> SUBPIXEL_BITS;
+    let min_y = (y[0].min(y[1]).min(y[2]) - HALF + ONE - 1) >> SUBPIXEL_BITS;
+    let max_x = ((x[0].max(x[1]).max(x[2]) - HALF) >> SUBPIXEL_BITS) + 1;
+    let max_y = ((y[0].max(y[1]).max(y[2]) - HALF) >> SUBPIXEL_BITS) + 1;
+    let bbox = [
+        min_x.max(0) as i32,
+        min_y.max(0) as i32,
+        max_x.min(width as i64) as i32,
+        max_y.min(height as i64) as i32,
+    ];
+    if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
+        return Err(Rejected::Offscreen);
+    }
+    let px = fx.map(|v| v as f64 / ONE as f64);
+    let py = fy.map(|v| v as f64 / ONE as f64);
+    let z_plane = Plane::through(px, py, z);
+    let tri = ScreenTri {
+        edges,
+        bbox,
+        z: z_plane,
+        z_min: z[0].min(z[1]).min(z[2]) as f32,
+    };
+    let planes = if attrs {
+        let inv_w = [0, 1, 2].map(|i| 1.0 / v[i].pos.w as f64);
+        AttrPlanes {
+            inv_w: Plane::through(px, py, inv_w),
+            motion_w: std::array::from_fn(|k| {
+                Plane::through(px, py, [0, 1, 2].map(|i| v[i].attr[k] as f64 * inv_w[i]))
+            }),
+        }
+    } else {
+        AttrPlanes::default()
+    };
+    Ok((tri, planes))
+}

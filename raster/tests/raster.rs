@@ -1,0 +1,498 @@
+//! Correctness of the tile rasterizer: watertightness, exact depth, clipping, exact
+//! query counts against a deliberately simple per-pixel reference, thread independence.
+
+use glam::{Mat4, Vec3, Vec4};
+use vislab_raster::clip::{clip_triangle, guard, ClipVertex};
+use vislab_raster::setup::setup;
+use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
+
+struct Rng(u64);
+impl Rng {
+    fn f(&mut self) -> f32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// A grid of `n`×`n` quads over NDC [-1, 1]², interior vertices jittered, at depth z.
+fn screen_grid(n: u32, jitter: f32, rng: &mut Rng) -> Mesh {
+    let mut m = Mesh::default();
+    for j in 0..=n {
+        for i in 0..=n {
+            let inner = i > 0 && i < n && j > 0 && j < n;
+            let d = if inner { jitter / n as f32 } else { 0.0 };
+            let x = -1.0 + 2.0 * i as f32 / n as f32 + d * (rng.f() - 0.5);
+            let y = -1.0 + 2.0 * j as f32 / n as f32 + d * (rng.f() - 0.5);
+            m.positions.push(Vec3::new(x, y, 0.5 + 0.1 * rng.f()));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
+            if (i + j) % 2 == 0 {
+                m.triangles.extend([[a, b, d], [a, d, c]]);
+            } else {
+                m.triangles.extend([[a, b, c], [b, d, c]]);
+            }
+        }
+    }
+    m
+}
+
+#[test]
+fn a_mesh_tiling_the_screen_covers_every_pixel_exactly_once() {
+    let mut rng = Rng(5);
+    for (w, h, n) in [(320, 240, 17), (257, 131, 40), (64, 64, 3)] {
+        let mesh = screen_grid(n, 0.8, &mut rng);
+        let mut r = Rasterizer::new(
+            w,
+            h,
+            Channels {
+                ids: true,
+                gbuffer: false,
+            },
+        );
+        r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
+        r.draw(&mesh, &Mat4::IDENTITY, None, 1, 0, false);
+        let f = r.frame();
+        let s = r.stats();
+        assert_eq!(
+            s.fragments,
+            (w * h) as u64,
+            "{w}x{h}: samples covered twice or missed"
+        );
+        assert!(f.ids.iter().all(|&i| i == 1), "{w}x{h}: a hole");
+    }
+}
+
+/// A closed box made of `n`×`n` quads per face, wound outward.
+fn subdivided_box(lo: Vec3, hi: Vec3, n: u32) -> Mesh {
+    let mut m = Mesh::default();
+    let faces = [
+        (0usize, 1usize, 2usize, false),
+        (0, 1, 2, true),
+        (1, 2, 0, false),
+        (1, 2, 0, true),
+        (2, 0, 1, false),
+        (2, 0, 1, true),
+    ];
+    for (u, v, w, high) in faces {
+        let base = m.positions.len() as u32;
+        for j in 0..=n {
+            for i in 0..=n {
+                let mut p = Vec3::ZERO;
+                p[u] = lo[u] + (hi[u] - lo[u]) * i as f32 / n as f32;
+                p[v] = lo[v] + (hi[v] - lo[v]) * j as f32 / n as f32;
+                p[w] = if high { hi[w] } else { lo[w] };
+                m.positions.push(p);
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let a = base + j * (n + 1) + i;
+                let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
+                if high {
+                    m.triangles.extend([[a, b, d], [a, d, c]]);
+                } else {
+                    m.triangles.extend([[a, d, b], [a, c, d]]);
+                }
+            }
+        }
+    }
+    m
+}
+
+#[test]
+fn camera_inside_a_closed_box_sees_no_background() {
+    let mesh = subdivided_box(Vec3::splat(-3.0), Vec3::splat(3.0), 7);
+    for (k, dir) in [
+        Vec3::NEG_Z,
+        Vec3::new(1.0, 0.3, -0.2),
+        Vec3::new(-0.4, -0.9, 0.1),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cam = Camera::look_at(
+            Vec3::new(0.3, -0.2, 0.1),
+            Vec3::new(0.3, -0.2, 0.1) + dir,
+            1.2,
+            0.05,
+            50.0,
+        );
+        let mut r = Rasterizer::new(
+            200,
+            150,
+            Channels {
+                ids: true,
+                gbuffer: false,
+            },
+        );
+        r.begin_frame(cam.view(), cam.projection(200.0 / 150.0));
+        r.draw(&mesh, &Mat4::IDENTITY, None, 3, 0, false);
+        let f = r.frame();
+        assert!(
+            f.ids.iter().all(|&i| i == 3),
+            "view {k}: background visible through a closed mesh"
+        );
+        assert!(
+            f.depth
+                .iter()
+                .all(|d| d.is_finite() && (0.0..=1.0).contains(d)),
+            "view {k}"
+        );
+    }
+}
+
+#[test]
+fn back_face_culling_keeps_front_faces_of_outward_meshes() {
+    let mesh = subdivided_box(Vec3::new(-1.0, -1.0, -6.0), Vec3::new(1.0, 1.0, -4.0), 2);
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
+    let mut drawn = [0u64; 2];
+    for (k, cull) in [false, true].into_iter().enumerate() {
+        let mut r = Rasterizer::new(128, 128, Channels::default());
+        r.begin_frame(cam.view(), cam.projection(1.0));
+        r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, cull);
+        let f = r.frame();
+        drawn[k] = f.depth.iter().filter(|&&d| d < 1.0).count() as u64;
+    }
+    assert!(drawn[0] > 1000);
+    assert_eq!(drawn[0], drawn[1], "culling removed visible front faces");
+}
+
+#[test]
+fn depth_matches_the_analytic_plane() {
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.5, 200.0);
+    let (w, h) = (320u32, 240u32);
+    let proj = cam.projection(w as f32 / h as f32);
+    // A tilted plane through (0, 0, -10) with normal n.
+    let n = Vec3::new(0.3, 0.2, 1.0).normalize();
+    let p0 = Vec3::new(0.0, 0.0, -10.0);
+    let t1 = n.cross(Vec3::Y).normalize();
+    let t2 = n.cross(t1);
+    let quad = Mesh {
+        positions: vec![
+            p0 - 30.0 * t1 - 30.0 * t2,
+            p0 + 30.0 * t1 - 30.0 * t2,
+            p0 + 30.0 * t1 + 30.0 * t2,
+            p0 - 30.0 * t1 + 30.0 * t2,
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    };
+    let mut r = Rasterizer::new(
+        w,
+        h,
+        Channels {
+            ids: false,
+            gbuffer: true,
+        },
+    );
+    r.begin_frame(cam.view(), proj);
+    r.draw(&quad, &Mat4::IDENTITY, None, 0, 0, false);
+    let f = r.frame();
+    let inv = proj.inverse();
+    let mut checked = 0;
+    for py in (3..h).step_by(17) {
+        for px in (5..w).step_by(23) {
+            let ndc = Vec3::new(
+                (px as f32 + 0.5) / w as f32 * 2.0 - 1.0,
+                1.0 - (py as f32 + 0.5) / h as f32 * 2.0,
+                0.0,
+            );
+            let far = inv * Vec4::new(ndc.x, ndc.y, 1.0, 1.0);
+            let dir = (far.truncate() / far.w).normalize();
+            let t = n.dot(p0) / n.dot(dir);
+            let hit = dir * t;
+            let clip = proj * hit.extend(1.0);
+            let expect = clip.z / clip.w;
+            let got = f.depth[(py * w + px) as usize];
+            assert!(
+                ((got - expect) / expect).abs() < 1e-6,
+                "pixel {px},{py}: {got} vs {expect}"
+            );
+            let linear = f.linear_depth[(py * w + px) as usize];
+            assert!(
+                ((linear + hit.z) / hit.z).abs() < 1e-5,
+                "linear depth {linear} vs {}",
+                -hit.z
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+}
+
+#[test]
+fn degenerate_huge_behind_and_nan_triangles_do_not_break_anything() {
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
+    let mut mesh = Mesh::default();
+    let mut add = |p: [Vec3; 3]| {
+        let b = mesh.positions.len() as u32;
+        mesh.positions.extend(p);
+        mesh.triangles.push([b, b + 1, b + 2]);
+    };
+    add([Vec3::new(0.0, 0.0, -5.0); 3]);
+    add([
+        Vec3::new(-1.0, 0.0, -5.0),
+        Vec3::new(1.0, 0.0, -5.0),
+        Vec3::new(3.0, 0.0, -5.0),
+    ]);
+    add([
+        Vec3::new(-1.0, 0.0, -5.0),
+        Vec3::new(1.0, 1e-6, -5.0),
+        Vec3::new(3.0, 0.0, -5.0),
+    ]);
+    add([
+        Vec3::new(-1e30, -1e30, -5.0),
+        Vec3::new(1e30, -1e30, -5.0),
+        Vec3::new(0.0, 1e30, -5.0),
+    ]);
+    add([
+        Vec3::new(-1e6, -1e6, -50.0),
+        Vec3::new(1e6, -1e6, -50.0),
+        Vec3::new(0.0, 1e6, -50.0),
+    ]);
+    add([
+        Vec3::new(0.0, 0.0, 5.0),
+        Vec3::new(1.0, 0.0, 5.0),
+        Vec3::new(0.0, 1.0, 5.0),
+    ]);
+    add([
+        Vec3::new(-1.0, -1.0, 3.0),
+        Vec3::new(1.0, -1.0, -3.0),
+        Vec3::new(0.0, 1.0, -3.0),
+    ]);
+    add([
+        Vec3::new(f32::NAN, 0.0, -5.0),
+        Vec3::new(1.0, 0.0, -5.0),
+        Vec3::new(0.0, 1.0, -5.0),
+    ]);
+    add([
+        Vec3::new(f32::INFINITY, 0.0, -5.0),
+        Vec3::new(1.0, 0.0, -5.0),
+        Vec3::new(0.0, 1.0, -5.0),
+    ]);
+    mesh.triangles.push([0, 1, 999]);
+    let mut r = Rasterizer::new(
+        160,
+        120,
+        Channels {
+            ids: true,
+            gbuffer: true,
+        },
+    );
+    r.begin_frame(cam.view(), cam.projection(160.0 / 120.0));
+    r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
+    let f = r.frame();
+    let s = r.stats();
+    assert_eq!(
+        s.nan_triangles, 3,
+        "NaN, infinite and out-of-range triangles are skipped and counted"
+    );
+    assert!(f
+        .depth
+        .iter()
+        .all(|d| d.is_finite() && (0.0..=1.0).contains(d)));
+    assert!(f.linear_depth.iter().all(|d| !d.is_nan()));
+    assert!(
+        f.depth.iter().any(|&d| d < 1.0),
+        "the huge triangles should cover the screen"
+    );
+}
+
+/// The reference: every triangle of the stream set up like the rasterizer does, then
+/// every pixel of the screen tested one by one, in stream order.
+struct Reference {
+    w: u32,
+    h: u32,
+    depth: Vec<f32>,
+    vp: Mat4,
+}
+
+impl Reference {
+    fn each_sample(&self, v: [Vec4; 3], cull: bool, mut f: impl FnMut(usize, f32)) {
+        let mut poly = vec![];
+        let tri = v.map(|pos| ClipVertex {
+            pos,
+            attr: [0.0; 3],
+        });
+        clip_triangle(tri, guard(self.w, self.h), &mut poly);
+        for k in 1..poly.len().saturating_sub(1) {
+            let Ok((t, _)) = setup(
+                [&poly[0], &poly[k], &poly[k + 1]],
+                self.w,
+                self.h,
+                cull,
+                false,
+            ) else {
+                continue;
+            };
+            for py in 0..self.h as i32 {
+                for px in 0..self.w as i32 {
+                    if t.edges.iter().all(|e| e.at(px, py) >= 0) {
+                        f(
+                            (py as u32 * self.w + px as u32) as usize,
+                            t.z.at(px, py) as f32,
+                        );
+                    }
+                }
+            }
+        }
+    }
+    fn draw(&mut self, v: [Vec3; 3]) {
+        let clip = v.map(|p| self.vp * p.extend(1.0));
+        let mut depth = std::mem::take(&mut self.depth);
+        self.each_sample(clip, false, |i, z| {
+            if z < depth[i] {
+                depth[i] = z;
+            }
+        });
+        self.depth = depth;
+    }
+    fn query(&self, boxes: &[Aabb]) -> u64 {
+        const QUADS: [[usize; 4]; 6] = [
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+        ];
+        let mut n = 0;
+        for b in boxes {
+            let c = b.corners().map(|p| self.vp * p.extend(1.0));
+            for q in QUADS {
+                for t in [[c[q[0]], c[q[1]], c[q[2]]], [c[q[0]], c[q[2]], c[q[3]]]] {
+                    self.each_sample(t, true, |i, z| n += (z < self.depth[i]) as u64);
+                }
+            }
+        }
+        n
+    }
+}
+
+fn random_stream(seed: u64, threads: usize) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
+    let (w, h) = (150u32, 110u32);
+    let cam = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0);
+    let vp = cam.view_projection(w as f32 / h as f32);
+    let mut rng = Rng(seed);
+    let mut reference = Reference {
+        w,
+        h,
+        depth: vec![1.0; (w * h) as usize],
+        vp,
+    };
+    let mut r = Rasterizer::new(w, h, Channels::default());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let (mut got, mut expect) = (vec![], vec![]);
+    pool.install(|| {
+        r.begin_frame(cam.view(), cam.projection(w as f32 / h as f32));
+        let mut pending = vec![];
+        for step in 0..160 {
+            let p = |rng: &mut Rng| {
+                Vec3::new(
+                    rng.f() * 12.0 - 6.0,
+                    rng.f() * 8.0 - 3.0,
+                    rng.f() * 14.0 - 10.0,
+                )
+            };
+            if rng.f() < 0.7 {
+                let a = p(&mut rng);
+                let tri = [a, a + (p(&mut rng) - a) * 1.2, a + (p(&mut rng) - a) * 1.2];
+                let mesh = Mesh {
+                    positions: tri.to_vec(),
+                    triangles: vec![[0, 1, 2]],
+                };
+                r.draw(&mesh, &Mat4::IDENTITY, None, step, 0, false);
+                reference.draw(tri);
+            } else {
+                let boxes: Vec<Aabb> = (0..1 + (rng.f() * 3.0) as usize)
+                    .map(|_| {
+                        let c = p(&mut rng) - Vec3::new(0.0, 0.0, 4.0 * rng.f());
+                        let e = Vec3::new(rng.f(), rng.f(), rng.f()) * 0.8 + 0.05;
+                        Aabb::new(c - e, c + e)
+                    })
+                    .collect();
+                pending.push(r.query(&boxes, QueryMode::Count));
+                expect.push(reference.query(&boxes));
+                // Sometimes ask at once (forces a flush mid-stream), sometimes later.
+                if rng.f() < 0.3 {
+                    got.extend(pending.drain(..).map(|q| r.result(q)));
+                }
+            }
+        }
+        got.extend(pending.drain(..).map(|q| r.result(q)));
+    });
+    let f = r.frame();
+    assert_eq!(
+        f.depth, reference.depth,
+        "final depth differs from the reference"
+    );
+    (got, expect, f.depth)
+}
+
+#[test]
+fn query_counts_equal_the_simple_reference_on_random_streams() {
+    let mut all = vec![];
+    for seed in 1..=6 {
+        let (got, expect, _) = random_stream(seed, 2);
+        assert_eq!(got, expect, "seed {seed}");
+        all.extend(expect);
+    }
+    let hidden = all.iter().filter(|&&n| n == 0).count();
+    assert!(
+        hidden > 5 && hidden + 5 < all.len(),
+        "streams do not exercise both outcomes: {hidden} of {}",
+        all.len()
+    );
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    for seed in [11, 12] {
+        assert_eq!(random_stream(seed, 1), random_stream(seed, 2));
+    }
+}
+
+#[test]
+fn any_mode_agrees_with_count_mode() {
+    let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 1.0, 0.1, 50.0);
+    let wall = Mesh {
+        positions: vec![
+            Vec3::new(-4.0, -4.0, 0.0),
+            Vec3::new(4.0, -4.0, 0.0),
+            Vec3::new(4.0, 4.0, 0.0),
+            Vec3::new(-4.0, 4.0, 0.0),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    };
+    let mut r = Rasterizer::new(128, 128, Channels::default());
+    r.begin_frame(cam.view(), cam.projection(1.0));
+    r.draw(&wall, &Mat4::IDENTITY, None, 0, 0, false);
+    let hidden = Aabb::new(Vec3::new(-1.0, -1.0, -3.0), Vec3::new(1.0, 1.0, -1.0));
+    let visible = Aabb::new(Vec3::new(-1.0, -1.0, 0.5), Vec3::new(1.0, 1.0, 1.5));
+    let q = [
+        r.query(&[hidden], QueryMode::Count),
+        r.query(&[hidden], QueryMode::Any),
+        r.query(&[visible], QueryMode::Count),
+        r.query(&[visible], QueryMode::Any),
+        r.query(&[hidden, visible], QueryMode::Count),
+    ];
+    let res: Vec<u64> = q.iter().map(|&q| r.result(q)).collect();
+    assert_eq!(res[0], 0);
+    assert_eq!(res[1], 0);
+    assert!(res[2] > 100);
+    assert_eq!(res[3], 1);
+    assert_eq!(res[4], res[2], "a multi-query counts its boxes together");
+    assert!(
+        r.stats().hiz_rejects > 0,
+        "the hidden box should be rejected by hierarchical z"
+    );
+}
