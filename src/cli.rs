@@ -47,6 +47,44 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Render one frame of a walkthrough without culling: color.png, ids.png, depth.exr, gbuffer.exr.
+    Render {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Walkthrough name (see `vislab paths`) or a path file.
+        #[arg(long)]
+        path: String,
+        #[arg(long, default_value_t = 0)]
+        frame: u32,
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        #[arg(long, default_value_t = 768)]
+        height: u32,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
+    /// Benchmarks printed as JSON; `raster` runs the rasterizer workloads.
+    Bench {
+        /// Which benchmark: raster.
+        what: String,
+        /// Thread count; both 1 and 2 when not given.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run only the workloads whose name contains this text.
+        #[arg(long, default_value = "")]
+        only: String,
+    },
+    /// Compare the golden images in golden/ with fresh renders; --bless rewrites them.
+    Golden {
+        /// Rewrite the golden files from fresh renders (review the images before committing).
+        #[arg(long)]
+        bless: bool,
+        /// Folder holding the golden files.
+        #[arg(long, default_value = "golden")]
+        dir: PathBuf,
+    },
     /// Run the default experiments and write an HTML report.
     Report {
         /// Output folder.
@@ -166,6 +204,96 @@ pub fn run(command: Command) -> Result<()> {
             }
             Ok(())
         }
+        Command::Render {
+            scene,
+            path,
+            frame,
+            width,
+            height,
+            out,
+            force,
+        } => {
+            let channels = vislab_raster::Channels {
+                ids: true,
+                gbuffer: true,
+            };
+            crate::render::check_resolution(
+                width,
+                height,
+                channels,
+                crate::render::DEFAULT_MEMORY_LIMIT,
+            )?;
+            let s = scene.load()?;
+            let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
+            let dir = OutDir::create(&out, force)?;
+            let mut r = vislab_raster::Rasterizer::new(width, height, channels);
+            let f = crate::render::render_all(&mut r, &s, &cam, frame);
+            write_frame(&dir, &f, &s.scene.materials)?;
+            println!(
+                "wrote color.png, ids.png, depth.exr, gbuffer.exr to {}",
+                dir.root().display()
+            );
+            Ok(())
+        }
+        Command::Bench {
+            what,
+            threads,
+            only,
+        } => {
+            if what != "raster" {
+                return Err(Error::new(
+                    format!("bench {what}"),
+                    "unknown benchmark (expected raster)",
+                ));
+            }
+            let threads = match threads {
+                Some(0) => {
+                    return Err(Error::new("--threads 0", "thread count must be at least 1"))
+                }
+                Some(n) => vec![n],
+                None => vec![1, 2],
+            };
+            let v = crate::bench::raster(&threads, &only)?;
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?
+            );
+            Ok(())
+        }
+        Command::Golden { bless, dir } => {
+            let mut failed = vec![];
+            for (scene, path, frame) in crate::golden::VIEWS {
+                let name = crate::golden::view_name(path, frame);
+                if bless {
+                    crate::golden::bless(&dir, scene, path, frame)?;
+                    println!("blessed {}", dir.join(&name).display());
+                } else {
+                    let c = crate::golden::compare(&dir, &dir.join("diff"), scene, path, frame)?;
+                    println!(
+                        "{name}: depth {:.4}% colour {:.4}% ids {:.4}% differing{}",
+                        100.0 * c.depth_differing,
+                        100.0 * c.colour_differing,
+                        100.0 * c.ids_differing,
+                        if c.passes() { "" } else { "  FAIL" }
+                    );
+                    if !c.passes() {
+                        failed.push(name);
+                    }
+                }
+            }
+            if failed.is_empty() {
+                Ok(())
+            } else {
+                Err(Error::new(
+                    dir.display().to_string(),
+                    format!(
+                        "golden images differ: {} (diff images in {})",
+                        failed.join(", "),
+                        dir.join("diff").display()
+                    ),
+                ))
+            }
+        }
         Command::Report { out, quick, force } => {
             crate::report::run(&OutDir::create(&out, force)?, quick)
         }
@@ -186,4 +314,29 @@ pub fn scene_info(s: &LoadedScene) -> serde_json::Value {
         "bounds": {"min": b.min.to_array(), "max": b.max.to_array()},
         "hash": format!("{:016x}", s.scene.geometry_hash()),
     })
+}
+
+/// Writes a frame's images into `dir`: color.png, ids.png, depth.exr and gbuffer.exr.
+pub fn write_frame(
+    dir: &OutDir,
+    f: &vislab_raster::Frame,
+    materials: &[vislab_raster::Material],
+) -> Result<()> {
+    use vislab_raster::images;
+    let fail = |e: String| Error::new(dir.root().display().to_string(), e);
+    images::write_png(
+        &dir.path("color.png")?,
+        f.width,
+        f.height,
+        &images::shade(f, materials, &[]),
+    )
+    .map_err(fail)?;
+    images::write_png(
+        &dir.path("ids.png")?,
+        f.width,
+        f.height,
+        &images::id_colours(&f.ids),
+    )
+    .map_err(fail)?;
+    images::write_frame_exr(dir.root(), f).map_err(fail)
 }

@@ -6,11 +6,14 @@
 //! The rasterizer lives in `vislab-raster`, the culling algorithms in `vislab-culling`,
 //! ambient occlusion in `vislab-ao`.
 
+pub mod bench;
 pub mod charts;
 pub mod cli;
 pub mod error;
 pub mod experiment;
+pub mod golden;
 pub mod obj;
+pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scenes;

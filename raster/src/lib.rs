@@ -5,6 +5,7 @@
 //!
 //! - [`clip`]: homogeneous clipping against near, far and a guard band;
 //! - [`setup`]: fixed-point triangle setup (8 sub-pixel bits, top-left rule);
+//! - [`span`]: the branch-free row kernels (AVX2 build and scalar twin);
 //! - [`rasterizer`]: binning into tiles, parallel in-order tile execution, hierarchical
 //!   z, depth / id / G-buffer draws and exact occlusion-query counts;
 //! - [`images`]: PNG and EXR output.
@@ -16,6 +17,7 @@ pub mod images;
 pub mod rasterizer;
 pub mod scene;
 pub mod setup;
+pub mod span;
 
 pub use aabb::Aabb;
 pub use camera::{Camera, Containment, Frustum};

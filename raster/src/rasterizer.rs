@@ -16,6 +16,7 @@
 use crate::aabb::Aabb;
 use crate::clip::{clip_triangle, guard, ClipVertex};
 use crate::setup::{setup, AttrPlanes, Rejected, ScreenTri};
+use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
@@ -113,6 +114,9 @@ struct Tile {
     material: Vec<u32>,
     motion: Vec<Vec3>,
     bin: Vec<u32>,
+    /// Copies of the binned triangles in bin order, so a tile reads its work
+    /// sequentially instead of gathering from the frame's triangle arena.
+    bin_tris: Vec<ScreenTri>,
     query_counts: Vec<(u32, u64)>,
     stats: RasterStats,
 }
@@ -176,6 +180,7 @@ impl Rasterizer {
                     material: vec![0; sized(full)],
                     motion: vec![Vec3::ZERO; sized(full)],
                     bin: Vec::new(),
+                    bin_tris: Vec::new(),
                     query_counts: Vec::new(),
                     stats: RasterStats::default(),
                 }
@@ -237,6 +242,7 @@ impl Rasterizer {
             t.material.fill(0);
             t.motion.fill(Vec3::ZERO);
             t.bin.clear();
+            t.bin_tris.clear();
             t.query_counts.clear();
             t.stats = RasterStats::default();
         });
@@ -348,6 +354,7 @@ impl Rasterizer {
             }
             t.query_counts.clear();
             t.bin.clear();
+            t.bin_tris.clear();
             self.stats += std::mem::take(&mut t.stats);
         }
         for (q, n) in self.queries.iter_mut().zip(counts) {
@@ -434,7 +441,8 @@ impl Rasterizer {
                 cull_back,
                 attrs,
             ) {
-                Ok((st, planes)) => {
+                Ok((mut st, planes)) => {
+                    st.object = shade.map_or(NO_OBJECT, |s| s.object);
                     let index = self.tris.len() as u32;
                     self.tris.push(st);
                     if let Some(mut s) = shade {
@@ -452,6 +460,7 @@ impl Rasterizer {
                     if shade.is_some() {
                         for tile in tiles_of(&st, self.tiles_x) {
                             self.tiles[tile].bin.push(index);
+                            self.tiles[tile].bin_tris.push(st);
                         }
                     }
                 }
@@ -468,6 +477,81 @@ impl Rasterizer {
         // Query boxes do not count as drawn triangles.
         self.stats.triangles = before.triangles;
         self.stats.culled_triangles = before.culled_triangles;
+    }
+}
+
+/// Walks the rows of a triangle inside a tile, yielding for each the part where the
+/// triangle may cover samples. Each edge's crossing is estimated in floating point and
+/// widened by two pixels, so spans are conservative; the kernels then test every sample
+/// in them exactly. Edge values step from row to row in exact integers.
+struct Rows<'a> {
+    t: &'a ScreenTri,
+    e: [i64; 3],
+    e_dy: [i64; 3],
+    steps: [i64; 3],
+    inv: [f64; 3],
+    py: i32,
+    x0: i32,
+    x1: i32,
+    y1: i32,
+}
+
+impl<'a> Rows<'a> {
+    fn new(t: &'a ScreenTri, [x0, y0, x1, y1]: [i32; 4]) -> Self {
+        let steps = t.edges.map(|e| e.step_x());
+        Rows {
+            t,
+            e: t.edges.map(|e| e.at(x0, y0)),
+            e_dy: t.edges.map(|e| e.at(x0, y0 + 1) - e.at(x0, y0)),
+            steps,
+            inv: steps.map(|d| if d != 0 { 1.0 / d as f64 } else { 0.0 }),
+            py: y0,
+            x0,
+            x1,
+            y1,
+        }
+    }
+}
+
+impl Iterator for Rows<'_> {
+    /// (row, first pixel of the span, the span, its length)
+    type Item = (i32, i32, Span, usize);
+
+    #[inline]
+    fn next(&mut self) -> Option<Self::Item> {
+        while self.py < self.y1 {
+            let (py, e) = (self.py, self.e);
+            self.py += 1;
+            for (e, dy) in self.e.iter_mut().zip(self.e_dy) {
+                *e += dy;
+            }
+            let (mut lo, mut hi) = (self.x0 as i64, self.x1 as i64);
+            let mut empty = false;
+            for ((&v, &d), &inv) in e.iter().zip(&self.steps).zip(&self.inv) {
+                // t: the (fractional) pixel offset where this edge changes sign.
+                let t = (-v as f64 * inv) as i64;
+                if d > 0 {
+                    lo = lo.max(self.x0 as i64 + t - 1);
+                } else if d < 0 {
+                    hi = hi.min(self.x0 as i64 + t + 2);
+                } else {
+                    empty |= v < 0;
+                }
+            }
+            if empty || lo >= hi {
+                continue;
+            }
+            let skip = lo - self.x0 as i64;
+            let span = Span {
+                edges: std::array::from_fn(|k| e[k] + skip * self.steps[k]),
+                steps: self.steps,
+                x: lo as f64 + 0.5,
+                z_slope: self.t.z.a,
+                z_row: self.t.z.row(py),
+            };
+            return Some((py, lo as i32, span, (hi - lo) as usize));
+        }
+        None
     }
 }
 
@@ -500,6 +584,8 @@ impl Tile {
         gbuffer: bool,
     ) {
         let bin = std::mem::take(&mut self.bin);
+        let bin_tris = std::mem::take(&mut self.bin_tris);
+        let mut next_tri = bin_tris.iter();
         for &item in &bin {
             if item & QUERY_BIT != 0 {
                 let q = &queries[(item & !QUERY_BIT) as usize];
@@ -522,7 +608,7 @@ impl Tile {
                 self.stats.query_fragments += n;
                 self.query_counts.push((item & !QUERY_BIT, n));
             } else {
-                let t = &tris[item as usize];
+                let Some(t) = next_tri.next() else { break };
                 if self.writes_since_refresh >= HIZ_REFRESH {
                     self.refresh_z_max();
                 }
@@ -530,10 +616,11 @@ impl Tile {
                     self.stats.hiz_rejects += 1;
                     continue;
                 }
-                self.draw(t, &shading[item as usize], ids, gbuffer);
+                self.draw(t, shading, item, ids, gbuffer);
             }
         }
         self.bin = bin;
+        self.bin_tris = bin_tris;
     }
 
     fn refresh_z_max(&mut self) {
@@ -552,10 +639,37 @@ impl Tile {
         (x0 < x1 && y0 < y1).then_some([x0, y0, x1, y1])
     }
 
-    fn draw(&mut self, t: &ScreenTri, s: &Shading, ids: bool, gbuffer: bool) {
+    fn draw(&mut self, t: &ScreenTri, shading: &[Shading], item: u32, ids: bool, gbuffer: bool) {
         let Some([x0, y0, x1, y1]) = self.span(t) else {
             return;
         };
+        if gbuffer {
+            return self.draw_gbuffer(t, &shading[item as usize], [x0, y0, x1, y1]);
+        }
+        let mut passed = 0;
+        for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
+            let row = ((py - self.y0) * self.w + (xa - self.x0)) as usize;
+            let depth = &mut self.depth[row..row + len];
+            let c = if ids {
+                depth_span(
+                    &span,
+                    depth,
+                    Some((&mut self.ids[row..row + len], t.object)),
+                )
+            } else {
+                depth_span(&span, depth, None)
+            };
+            self.stats.fragments += c.covered as u64;
+            passed += c.passed as u64;
+        }
+        self.stats.written += passed;
+        if passed > 0 {
+            self.writes_since_refresh += 1;
+        }
+    }
+
+    /// The G-buffer path, pixel by pixel: only taken for AO-sized frames.
+    fn draw_gbuffer(&mut self, t: &ScreenTri, s: &Shading, [x0, y0, x1, y1]: [i32; 4]) {
         let [e0, e1, e2] = t.edges;
         let (s0, s1, s2) = (e0.step_x(), e1.step_x(), e2.step_x());
         let mut written = false;
@@ -571,22 +685,18 @@ impl Tile {
                         self.depth[i] = z;
                         written = true;
                         self.stats.written += 1;
-                        if ids {
-                            self.ids[i] = s.object;
-                        }
-                        if gbuffer {
-                            let inv_w = s.planes.inv_w.at(px, py);
-                            self.linear_depth[i] = (1.0 / inv_w) as f32;
-                            self.normal[i] = s.normal;
-                            self.material[i] = s.material;
-                            self.motion[i] = if s.dynamic {
-                                Vec3::from_array(
-                                    s.planes.motion_w.map(|p| (p.at(px, py) / inv_w) as f32),
-                                )
-                            } else {
-                                Vec3::ZERO
-                            };
-                        }
+                        self.ids[i] = s.object;
+                        let inv_w = s.planes.inv_w.at(px, py);
+                        self.linear_depth[i] = (1.0 / inv_w) as f32;
+                        self.normal[i] = s.normal;
+                        self.material[i] = s.material;
+                        self.motion[i] = if s.dynamic {
+                            Vec3::from_array(
+                                s.planes.motion_w.map(|p| (p.at(px, py) / inv_w) as f32),
+                            )
+                        } else {
+                            Vec3::ZERO
+                        };
                     }
                 }
                 w0 += s0;
@@ -599,29 +709,18 @@ impl Tile {
         }
     }
 
-    /// Samples of `t` in this tile that pass the depth test; with `any`, stops at one.
+    /// Samples of `t` in this tile that pass the depth test; with `any`, stops after
+    /// the first row that has one.
     fn count(&self, t: &ScreenTri, any: bool) -> u64 {
         let Some([x0, y0, x1, y1]) = self.span(t) else {
             return 0;
         };
-        let [e0, e1, e2] = t.edges;
-        let (s0, s1, s2) = (e0.step_x(), e1.step_x(), e2.step_x());
         let mut n = 0;
-        for py in y0..y1 {
-            let (mut w0, mut w1, mut w2) = (e0.at(x0, py), e1.at(x0, py), e2.at(x0, py));
-            let row = ((py - self.y0) * self.w) as usize;
-            for px in x0..x1 {
-                if (w0 | w1 | w2) >= 0
-                    && (t.z.at(px, py) as f32) < self.depth[row + (px - self.x0) as usize]
-                {
-                    n += 1;
-                    if any {
-                        return n;
-                    }
-                }
-                w0 += s0;
-                w1 += s1;
-                w2 += s2;
+        for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
+            let row = ((py - self.y0) * self.w + (xa - self.x0)) as usize;
+            n += count_span(&span, &self.depth[row..row + len]) as u64;
+            if any && n > 0 {
+                return n;
             }
         }
         n

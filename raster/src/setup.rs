@@ -23,10 +23,17 @@ pub struct Plane {
 }
 
 impl Plane {
-    /// The value at the centre of pixel (`px`, `py`).
+    /// The value at the centre of pixel (`px`, `py`), evaluated as
+    /// `a·x + row(py)`, the order the span kernels use, so every path agrees bit for bit.
     #[inline(always)]
     pub fn at(&self, px: i32, py: i32) -> f64 {
-        self.a * (px as f64 + 0.5) + self.b * (py as f64 + 0.5) + self.c
+        self.a * (px as f64 + 0.5) + self.row(py)
+    }
+
+    /// The part of the value constant along row `py`.
+    #[inline(always)]
+    pub fn row(&self, py: i32) -> f64 {
+        self.b * (py as f64 + 0.5) + self.c
     }
 
     fn through(x: [f64; 3], y: [f64; 3], v: [f64; 3]) -> Plane {
@@ -72,6 +79,8 @@ pub struct ScreenTri {
     /// NDC depth in [0, 1].
     pub z: Plane,
     pub z_min: f32,
+    /// The drawing object's id (what the id buffer receives).
+    pub object: u32,
 }
 
 /// Perspective-correct attribute planes of a triangle, for G-buffers: `1/w` and the
@@ -151,6 +160,7 @@ pub fn setup(
         bbox,
         z: z_plane,
         z_min: z[0].min(z[1]).min(z[2]) as f32,
+        object: u32::MAX,
     };
     let planes = if attrs {
         let inv_w = [0, 1, 2].map(|i| 1.0 / v[i].pos.w as f64);

@@ -1,0 +1,210 @@
+//! `vislab bench raster`: fixed rasterizer workloads, timed with the wall clock (a
+//! benchmark, never a test). Each figure is the median of several runs.
+
+use crate::scenes::{self, Scale};
+use glam::{Mat4, Vec3};
+use serde_json::{json, Value};
+use std::time::Instant;
+use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
+
+const RUNS: usize = 5;
+
+/// Runs the workloads whose name contains `only` on each thread count and returns the
+/// JSON report.
+pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
+    let city = scenes::load("city", Scale::Default, 1)?;
+    let street = city.path("city/street")?;
+    let mut workloads = vec![];
+    for &n in threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| crate::Error::new("--threads", e.to_string()))?;
+        pool.install(|| {
+            let random = [
+                ("random10_b2f", 10.0, false),
+                ("random10_f2b", 10.0, true),
+                ("random50_b2f", 50.0, false),
+                ("random50_f2b", 50.0, true),
+            ];
+            for (name, legs, front_to_back) in random.into_iter().filter(|w| w.0.contains(only)) {
+                let mesh = random_triangles(100_000, legs, front_to_back);
+                let mut r = Rasterizer::new(1920, 1080, Channels::default());
+                let (secs, fragments) = median(|| {
+                    r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
+                    r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
+                    r.stats().fragments
+                });
+                workloads.push(entry(
+                    name,
+                    n,
+                    Some(1e-6 * 100_000.0 / secs),
+                    Some(1e-9 * fragments as f64 / secs),
+                    None,
+                ));
+            }
+            if "city_frame".contains(only) {
+                let mut r = Rasterizer::new(
+                    1024,
+                    768,
+                    Channels {
+                        ids: true,
+                        gbuffer: false,
+                    },
+                );
+                let cam = street.camera(0);
+                let (secs, fragments) = median(|| {
+                    crate::render::render_all(&mut r, &city, &cam, 0);
+                    r.stats().fragments
+                });
+                let tris = city.scene.triangle_count() as f64;
+                workloads.push(entry(
+                    "city_frame",
+                    n,
+                    Some(1e-6 * tris / secs),
+                    Some(1e-9 * fragments as f64 / secs),
+                    None,
+                ));
+            }
+            for (name, covered) in [("query_hiz_reject", true), ("query_partial", false)]
+                .into_iter()
+                .filter(|w| w.0.contains(only))
+            {
+                let ns = query_workload(covered);
+                workloads.push(entry(name, n, None, None, Some(ns)));
+            }
+        });
+    }
+    Ok(json!({"machine": machine(), "workloads": workloads}))
+}
+
+fn entry(
+    name: &str,
+    threads: usize,
+    mtri: Option<f64>,
+    gpix: Option<f64>,
+    ns: Option<f64>,
+) -> Value {
+    json!({"name": name, "threads": threads, "mtri_per_s": mtri, "gpix_per_s": gpix, "ns_per_query": ns})
+}
+
+/// Median wall time in seconds of `RUNS` runs of `f` (after one warm-up), with the value
+/// `f` returned.
+fn median(mut f: impl FnMut() -> u64) -> (f64, u64) {
+    let mut v = f();
+    let mut times: Vec<f64> = (0..RUNS)
+        .map(|_| {
+            let t = Instant::now();
+            v = f();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    (times[RUNS / 2], v)
+}
+
+/// `n` triangles in NDC at 1920×1080 with two legs of `legs` pixels at right angles,
+/// sorted by depth.
+pub fn random_triangles(n: usize, legs: f32, front_to_back: bool) -> Mesh {
+    let mut rng = crate::rng::Rng::new(42);
+    let (sx, sy) = (2.0 / 1920.0, 2.0 / 1080.0);
+    let mut tris: Vec<(f32, [Vec3; 3])> = (0..n)
+        .map(|_| {
+            let (x, y, z) = (
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(0.05, 0.95),
+            );
+            let a = rng.range(0.0, std::f32::consts::TAU);
+            let (c, s) = (a.cos() * legs, a.sin() * legs);
+            let p = Vec3::new(x, y, z);
+            (
+                z,
+                [
+                    p,
+                    p + Vec3::new(c * sx, s * sy, 0.0),
+                    p + Vec3::new(-s * sx, c * sy, 0.0),
+                ],
+            )
+        })
+        .collect();
+    tris.sort_by(|a, b| {
+        if front_to_back {
+            a.0.total_cmp(&b.0)
+        } else {
+            b.0.total_cmp(&a.0)
+        }
+    });
+    Mesh {
+        positions: tris.iter().flat_map(|t| t.1).collect(),
+        triangles: (0..n as u32)
+            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+            .collect(),
+    }
+}
+
+/// Nanoseconds per 96×54-pixel box query at 1920×1080: behind a full-screen occluder
+/// (`covered`, rejected by hierarchical z), or over a buffer whose left half is covered.
+fn query_workload(covered: bool) -> f64 {
+    let (w, h) = (1920u32, 1080u32);
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
+    let aspect = w as f32 / h as f32;
+    let pixel = 2.0 * 10.0 * (0.5f32).tan() / h as f32; // world size of a pixel at distance 10
+    let occluder_right = if covered { 100.0 } else { 0.0 };
+    let wall = Mesh {
+        positions: vec![
+            Vec3::new(-100.0, -100.0, -2.0),
+            Vec3::new(occluder_right, -100.0, -2.0),
+            Vec3::new(occluder_right, 100.0, -2.0),
+            Vec3::new(-100.0, 100.0, -2.0),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+    };
+    let mut rng = crate::rng::Rng::new(7);
+    let boxes: Vec<Aabb> = (0..2000)
+        .map(|_| {
+            let c = Vec3::new(rng.range(-8.0, 8.0), rng.range(-4.0, 4.0), -10.0);
+            let e = Vec3::new(48.0 * pixel, 27.0 * pixel, 0.5);
+            Aabb::new(c - e, c + e)
+        })
+        .collect();
+    let mut r = Rasterizer::new(w, h, Channels::default());
+    let mut times: Vec<f64> = (0..=RUNS)
+        .map(|_| queries_once(&mut r, &cam, aspect, &wall, &boxes))
+        .skip(1)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[RUNS / 2]
+}
+
+/// Draws the occluder, then times issuing and resolving one query per box: ns per query.
+fn queries_once(r: &mut Rasterizer, cam: &Camera, aspect: f32, wall: &Mesh, boxes: &[Aabb]) -> f64 {
+    r.begin_frame(cam.view(), cam.projection(aspect));
+    r.draw(wall, &Mat4::IDENTITY, None, 0, 0, false);
+    r.flush();
+    let t = Instant::now();
+    let ids: Vec<_> = boxes
+        .iter()
+        .map(|b| r.query(std::slice::from_ref(b), QueryMode::Count))
+        .collect();
+    let n: u64 = ids.iter().map(|&q| r.result(q)).sum();
+    std::hint::black_box(n);
+    t.elapsed().as_nanos() as f64 / boxes.len() as f64
+}
+
+/// The CPU model and core count, from /proc/cpuinfo where there is one.
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!(
+        "{model}, {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    )
+}

@@ -1,0 +1,61 @@
+//! Full renders of a scene frame (no culling): the ground truth of every experiment and
+//! what `vislab render` writes.
+
+use crate::error::{Error, Result};
+use crate::scenes::LoadedScene;
+use crate::walkthrough::CameraPath;
+use vislab_raster::{Camera, Channels, Frame, Rasterizer};
+
+/// Largest frame buffer memory a command allocates without being asked for more.
+pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
+
+/// Checks a resolution before any buffer is allocated.
+pub fn check_resolution(width: u32, height: u32, channels: Channels, limit: u64) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(Error::new(
+            format!("--width {width} --height {height}"),
+            "width and height must be at least 1",
+        ));
+    }
+    if width > 16384 || height > 16384 {
+        return Err(Error::new(
+            format!("--width {width} --height {height}"),
+            "width and height must be at most 16384",
+        ));
+    }
+    let bytes = Rasterizer::buffer_bytes(width, height, channels);
+    if bytes > limit {
+        return Err(Error::new(
+            format!("--width {width} --height {height}"),
+            format!(
+                "buffers would take {} MiB, over the limit of {} MiB",
+                bytes >> 20,
+                limit >> 20
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The camera of `path` at `frame`, checked against the path's length.
+pub fn camera_at(path: &CameraPath, frame: u32) -> Result<Camera> {
+    if frame >= path.frames {
+        return Err(Error::new(
+            format!("--frame {frame}"),
+            format!("path {} has frames 0..{}", path.name, path.frames),
+        ));
+    }
+    Ok(path.camera(frame))
+}
+
+/// Draws every object of the scene at `frame` seen by `camera`.
+pub fn render_all(r: &mut Rasterizer, s: &LoadedScene, camera: &Camera, frame: u32) -> Frame {
+    let aspect = r.width() as f32 / r.height() as f32;
+    r.begin_frame(camera.view(), camera.projection(aspect));
+    for (id, o) in s.scene.objects.iter().enumerate() {
+        let model = o.transform(frame);
+        let prev = o.is_dynamic().then(|| o.previous_transform(frame));
+        r.draw(&o.mesh, &model, prev.as_ref(), id as u32, o.material, true);
+    }
+    r.frame()
+}

@@ -1,0 +1,36 @@
+//! Fresh renders match the golden images in golden/ (rewritten only by
+//! `vislab golden --bless`), and the comparison does catch a wrong image.
+
+use std::path::Path;
+use vislab::golden;
+
+#[test]
+fn renders_match_the_golden_images() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden");
+    let diff = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-diff");
+    for (scene, path, frame) in golden::VIEWS {
+        let c = golden::compare(&dir, &diff, scene, path, frame).unwrap();
+        assert!(
+            c.passes(),
+            "{path} frame {frame}: {c:?}; diff images in {}",
+            diff.display()
+        );
+    }
+}
+
+#[test]
+fn a_wrong_golden_image_fails_and_leaves_a_diff() {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-wrong");
+    let _ = std::fs::remove_dir_all(&tmp);
+    // Bless the street view, then put another frame's files under its name.
+    golden::bless(&tmp, "city", "city/street", 30).unwrap();
+    let from = tmp.join(golden::view_name("city/street", 30));
+    let to = tmp.join(golden::view_name("city/street", 10));
+    std::fs::rename(&from, &to).unwrap();
+    let c = golden::compare(&tmp, &tmp.join("diff"), "city", "city/street", 10).unwrap();
+    assert!(!c.passes(), "{c:?}");
+    assert!(tmp
+        .join("diff")
+        .join("diff_city_street_10_depth.png")
+        .exists());
+}
