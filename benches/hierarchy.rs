@@ -9,13 +9,7 @@ fn build(c: &mut Criterion) {
     for name in ["city", "powerplant"] {
         let s = scenes::load(name, Scale::Default, 1).expect("scene");
         c.bench_function(&format!("hierarchy_build_{name}"), |b| {
-            b.iter(|| {
-                black_box(vislab::build_hierarchy(
-                    &s.scene,
-                    0,
-                    HierarchyParams::default(),
-                ))
-            })
+            b.iter(|| black_box(vislab::build_hierarchy(&s.scene, 0, HierarchyParams::default())))
         });
     }
 }

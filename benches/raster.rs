@@ -29,22 +29,9 @@ fn random(c: &mut Criterion) {
 fn city_frame(c: &mut Criterion) {
     let city = scenes::load("city", Scale::Default, 1).expect("city");
     let cam = city.path("city/street").expect("path").camera(0);
-    let mut r = Rasterizer::new(
-        1024,
-        768,
-        Channels {
-            ids: true,
-            gbuffer: false,
-        },
-    );
+    let mut r = Rasterizer::new(1024, 768, Channels { ids: true, gbuffer: false });
     c.bench_function("city_frame", |b| {
-        b.iter(|| {
-            black_box(
-                vislab::render::render_all(&mut r, &city, &cam, 0)
-                    .depth
-                    .len(),
-            )
-        })
+        b.iter(|| black_box(vislab::render::render_all(&mut r, &city, &cam, 0).depth.len()))
     });
 }
 

@@ -44,14 +44,7 @@ pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
                 ));
             }
             if "city_frame".contains(only) {
-                let mut r = Rasterizer::new(
-                    1024,
-                    768,
-                    Channels {
-                        ids: true,
-                        gbuffer: false,
-                    },
-                );
+                let mut r = Rasterizer::new(1024, 768, Channels { ids: true, gbuffer: false });
                 let cam = street.camera(0);
                 let (secs, fragments) = median(|| {
                     crate::render::render_all(&mut r, &city, &cam, 0);
@@ -66,9 +59,8 @@ pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
                     None,
                 ));
             }
-            for (name, covered) in [("query_hiz_reject", true), ("query_partial", false)]
-                .into_iter()
-                .filter(|w| w.0.contains(only))
+            for (name, covered) in
+                [("query_hiz_reject", true), ("query_partial", false)].into_iter().filter(|w| w.0.contains(only))
             {
                 let ns = query_workload(covered);
                 workloads.push(entry(name, n, None, None, Some(ns)));
@@ -78,13 +70,7 @@ pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
     Ok(json!({"machine": machine(), "workloads": workloads}))
 }
 
-fn entry(
-    name: &str,
-    threads: usize,
-    mtri: Option<f64>,
-    gpix: Option<f64>,
-    ns: Option<f64>,
-) -> Value {
+fn entry(name: &str, threads: usize, mtri: Option<f64>, gpix: Option<f64>, ns: Option<f64>) -> Value {
     json!({"name": name, "threads": threads, "mtri_per_s": mtri, "gpix_per_s": gpix, "ns_per_query": ns})
 }
 
@@ -110,36 +96,17 @@ pub fn random_triangles(n: usize, legs: f32, front_to_back: bool) -> Mesh {
     let (sx, sy) = (2.0 / 1920.0, 2.0 / 1080.0);
     let mut tris: Vec<(f32, [Vec3; 3])> = (0..n)
         .map(|_| {
-            let (x, y, z) = (
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(0.05, 0.95),
-            );
+            let (x, y, z) = (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(0.05, 0.95));
             let a = rng.range(0.0, std::f32::consts::TAU);
             let (c, s) = (a.cos() * legs, a.sin() * legs);
             let p = Vec3::new(x, y, z);
-            (
-                z,
-                [
-                    p,
-                    p + Vec3::new(c * sx, s * sy, 0.0),
-                    p + Vec3::new(-s * sx, c * sy, 0.0),
-                ],
-            )
+            (z, [p, p + Vec3::new(c * sx, s * sy, 0.0), p + Vec3::new(-s * sx, c * sy, 0.0)])
         })
         .collect();
-    tris.sort_by(|a, b| {
-        if front_to_back {
-            a.0.total_cmp(&b.0)
-        } else {
-            b.0.total_cmp(&a.0)
-        }
-    });
+    tris.sort_by(|a, b| if front_to_back { a.0.total_cmp(&b.0) } else { b.0.total_cmp(&a.0) });
     Mesh {
         positions: tris.iter().flat_map(|t| t.1).collect(),
-        triangles: (0..n as u32)
-            .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
-            .collect(),
+        triangles: (0..n as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect(),
     }
 }
 
@@ -169,10 +136,7 @@ fn query_workload(covered: bool) -> f64 {
         })
         .collect();
     let mut r = Rasterizer::new(w, h, Channels::default());
-    let mut times: Vec<f64> = (0..=RUNS)
-        .map(|_| queries_once(&mut r, &cam, aspect, &wall, &boxes))
-        .skip(1)
-        .collect();
+    let mut times: Vec<f64> = (0..=RUNS).map(|_| queries_once(&mut r, &cam, aspect, &wall, &boxes)).skip(1).collect();
     times.sort_by(f64::total_cmp);
     times[RUNS / 2]
 }
@@ -183,10 +147,7 @@ fn queries_once(r: &mut Rasterizer, cam: &Camera, aspect: f32, wall: &Mesh, boxe
     r.draw(wall, &Mat4::IDENTITY, None, 0, 0, false);
     r.flush();
     let t = Instant::now();
-    let ids: Vec<_> = boxes
-        .iter()
-        .map(|b| r.query(std::slice::from_ref(b), QueryMode::Count))
-        .collect();
+    let ids: Vec<_> = boxes.iter().map(|b| r.query(std::slice::from_ref(b), QueryMode::Count)).collect();
     let n: u64 = ids.iter().map(|&q| r.result(q)).sum();
     std::hint::black_box(n);
     t.elapsed().as_nanos() as f64 / boxes.len() as f64
@@ -203,8 +164,35 @@ fn machine() -> String {
                 .map(|m| m.trim().to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into());
-    format!(
-        "{model}, {} cores",
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    )
+    format!("{model}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// `vislab bench device`: the simulated device's own bookkeeping on a default city frame
+/// (every object drawn through the device) against the same draws straight on the
+/// rasterizer, on the current thread pool.
+pub fn device() -> crate::Result<Value> {
+    use vislab_raster::device::{CostProfile, Device, SimDevice};
+    let city = scenes::load("city", Scale::Default, 1)?;
+    let cam = city.path("city/street")?.camera(0);
+    let mut r = Rasterizer::new(1024, 768, Channels { ids: true, gbuffer: false });
+    let (raster_s, _) = median(|| {
+        crate::render::render_all(&mut r, &city, &cam, 0);
+        r.stats().written
+    });
+    let mut d =
+        SimDevice::new(&city.scene, CostProfile::zero("bench"), 1024, 768, Channels { ids: true, gbuffer: false });
+    let (device_s, _) = median(|| {
+        d.begin_frame(&cam, 0);
+        for o in 0..city.scene.objects.len() as u32 {
+            d.draw(o);
+        }
+        d.end_frame().draw_calls
+    });
+    Ok(json!({
+        "machine": machine(),
+        "threads": rayon::current_num_threads(),
+        "raster_ms": raster_s * 1e3,
+        "device_ms": device_s * 1e3,
+        "overhead_percent": 100.0 * (device_s - raster_s) / raster_s,
+    }))
 }

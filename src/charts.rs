@@ -41,13 +41,18 @@ pub enum Chart {
     },
 }
 
-/// Writes `name.png` and `name.svg` into `out`.
-pub fn save(out: &OutDir, name: &str, chart: &Chart) -> Result<()> {
+/// Registers the embedded font with plotters (once).
+pub fn ensure_font() {
     static FONT_ONCE: Once = Once::new();
     FONT_ONCE.call_once(|| {
         // The font is compiled in; if it could not be parsed the charts show no text.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
+}
+
+/// Writes `name.png` and `name.svg` into `out`.
+pub fn save(out: &OutDir, name: &str, chart: &Chart) -> Result<()> {
+    ensure_font();
     let fail = |e: String| Error::new(format!("{name} chart"), e);
     let svg_path = out.path(&format!("{name}.svg"))?;
     {
@@ -62,28 +67,15 @@ pub fn save(out: &OutDir, name: &str, chart: &Chart) -> Result<()> {
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     let png = out.path(&format!("{name}.png"))?;
-    image::save_buffer(
-        &png,
-        &pixels,
-        SIZE.0,
-        SIZE.1,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| fail(e.to_string()))
+    image::save_buffer(&png, &pixels, SIZE.0, SIZE.1, image::ExtendedColorType::Rgb8).map_err(|e| fail(e.to_string()))
 }
 
-type DrawResult<DB> =
-    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+type DrawResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     match chart {
-        Chart::Line {
-            title,
-            x_label,
-            y_label,
-            series,
-        } => {
+        Chart::Line { title, x_label, y_label, series } => {
             let pts = series.iter().flat_map(|s| s.points.iter().copied());
             let (xr, yr) = ranges(pts);
             let mut c = ChartBuilder::on(root)
@@ -92,21 +84,12 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 .x_label_area_size(48)
                 .y_label_area_size(72)
                 .build_cartesian_2d(xr, yr)?;
-            c.configure_mesh()
-                .x_desc(x_label)
-                .y_desc(y_label)
-                .label_style(("sans-serif", 14))
-                .draw()?;
+            c.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
             for (i, s) in series.iter().enumerate() {
                 let color = Palette99::pick(i).to_rgba();
-                c.draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color.stroke_width(2),
-                ))?
-                .label(&s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
+                c.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2)))?
+                    .label(&s.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
             c.configure_series_labels()
                 .background_style(WHITE.mix(0.85))
@@ -114,12 +97,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 .label_font(("sans-serif", 14))
                 .draw()?;
         }
-        Chart::Scatter {
-            title,
-            x_label,
-            y_label,
-            points,
-        } => {
+        Chart::Scatter { title, x_label, y_label, points } => {
             let (xr, yr) = ranges(points.iter().map(|p| (p.1, p.2)));
             let mut c = ChartBuilder::on(root)
                 .caption(title, ("sans-serif", 24))
@@ -127,34 +105,17 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 .x_label_area_size(48)
                 .y_label_area_size(72)
                 .build_cartesian_2d(xr, yr)?;
-            c.configure_mesh()
-                .x_desc(x_label)
-                .y_desc(y_label)
-                .label_style(("sans-serif", 14))
-                .draw()?;
+            c.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
             c.draw_series(points.iter().enumerate().map(|(i, (label, x, y))| {
                 EmptyElement::at((*x, *y))
                     + Circle::new((0, 0), 5, Palette99::pick(i).filled())
                     + Text::new(label.clone(), (8, -8), ("sans-serif", 14))
             }))?;
         }
-        Chart::Histogram {
-            title,
-            x_label,
-            values,
-            bins,
-        } => {
+        Chart::Histogram { title, x_label, values, bins } => {
             let bins = (*bins).max(1);
-            let (lo, hi) = values
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                    (a.min(v), b.max(v))
-                });
-            let (lo, hi) = if lo.is_finite() {
-                (lo, if hi > lo { hi } else { lo + 1.0 })
-            } else {
-                (0.0, 1.0)
-            };
+            let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let (lo, hi) = if lo.is_finite() { (lo, if hi > lo { hi } else { lo + 1.0 }) } else { (0.0, 1.0) };
             let width = (hi - lo) / bins as f64;
             let mut counts = vec![0u32; bins];
             for &v in values {
@@ -167,11 +128,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 .x_label_area_size(48)
                 .y_label_area_size(72)
                 .build_cartesian_2d(lo..hi, 0u32..top + top / 10 + 1)?;
-            c.configure_mesh()
-                .x_desc(x_label)
-                .y_desc("count")
-                .label_style(("sans-serif", 14))
-                .draw()?;
+            c.configure_mesh().x_desc(x_label).y_desc("count").label_style(("sans-serif", 14)).draw()?;
             c.draw_series(counts.iter().enumerate().map(|(i, &n)| {
                 let x0 = lo + i as f64 * width;
                 Rectangle::new([(x0, 0), (x0 + width, n)], BLUE.mix(0.6).filled())
@@ -182,15 +139,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
 }
 
 /// Axis ranges around points, padded, never empty.
-fn ranges(
-    points: impl Iterator<Item = (f64, f64)>,
-) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
-    let mut b = [
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    ];
+fn ranges(points: impl Iterator<Item = (f64, f64)>) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
     for (x, y) in points.filter(|p| p.0.is_finite() && p.1.is_finite()) {
         b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
     }
@@ -198,11 +148,7 @@ fn ranges(
         if !lo.is_finite() {
             return 0.0..1.0;
         }
-        let d = if hi > lo {
-            (hi - lo) * 0.05
-        } else {
-            lo.abs().max(1.0) * 0.1
-        };
+        let d = if hi > lo { (hi - lo) * 0.05 } else { lo.abs().max(1.0) * 0.1 };
         (lo - d)..(hi + d)
     };
     (pad(b[0], b[1]), pad(b[2], b[3]))

@@ -65,9 +65,10 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Benchmarks printed as JSON; `raster` runs the rasterizer workloads.
+    /// Benchmarks printed as JSON: `raster` (rasterizer workloads), `device` (the
+    /// simulated device's bookkeeping against plain rasterization).
     Bench {
-        /// Which benchmark: raster.
+        /// Which benchmark: raster or device.
         what: String,
         /// Thread count; both 1 and 2 when not given.
         #[arg(long)]
@@ -75,6 +76,32 @@ pub enum Command {
         /// Run only the workloads whose name contains this text.
         #[arg(long, default_value = "")]
         only: String,
+    },
+    /// Replay a device command script for one frame on the simulated device and write its
+    /// timeline: trace.json (Chrome trace format, opens in Perfetto), timeline.png/svg
+    /// (Gantt chart), summary.json (frame statistics). Script format: see the README.
+    Trace {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Walkthrough name (see `vislab paths`) or a path file.
+        #[arg(long)]
+        path: String,
+        #[arg(long, default_value_t = 0)]
+        frame: u32,
+        /// The command script.
+        #[arg(long)]
+        script: PathBuf,
+        /// Cost profile: gf8800, modern-desktop, tiler-mobile, or a profile file.
+        #[arg(long, default_value = "gf8800")]
+        profile: String,
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        #[arg(long, default_value_t = 768)]
+        height: u32,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
     },
     /// Compare the golden images in golden/ with fresh renders; --bless rewrites them.
     Golden {
@@ -135,11 +162,7 @@ pub fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             let text = e.render().to_string();
-            let first = text
-                .lines()
-                .next()
-                .unwrap_or("invalid arguments")
-                .trim_start_matches("error: ");
+            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
             eprintln!("vislab: error: {first} (see vislab --help)");
             return ExitCode::from(2);
         }
@@ -183,8 +206,7 @@ pub fn run(command: Command) -> Result<()> {
             let s = args.load()?;
             println!(
                 "{}",
-                serde_json::to_string_pretty(&scene_info(&s))
-                    .map_err(|e| Error::new("scene-info", e.to_string()))?
+                serde_json::to_string_pretty(&scene_info(&s)).map_err(|e| Error::new("scene-info", e.to_string()))?
             );
             Ok(())
         }
@@ -192,72 +214,69 @@ pub fn run(command: Command) -> Result<()> {
             let s = scene.load()?;
             let dir = out.map(|o| OutDir::create(&o, force)).transpose()?;
             for p in &s.paths {
-                println!(
-                    "{:<20} {:>6} frames  {} keys",
-                    p.name,
-                    p.frames,
-                    p.keys.len()
-                );
+                println!("{:<20} {:>6} frames  {} keys", p.name, p.frames, p.keys.len());
                 if let Some(d) = &dir {
                     d.write(&format!("{}.path", p.name.replace('/', "_")), p.to_text())?;
                 }
             }
             Ok(())
         }
-        Command::Render {
-            scene,
-            path,
-            frame,
-            width,
-            height,
-            out,
-            force,
-        } => {
-            let channels = vislab_raster::Channels {
-                ids: true,
-                gbuffer: true,
-            };
-            crate::render::check_resolution(
-                width,
-                height,
-                channels,
-                crate::render::DEFAULT_MEMORY_LIMIT,
-            )?;
+        Command::Render { scene, path, frame, width, height, out, force } => {
+            let channels = vislab_raster::Channels { ids: true, gbuffer: true };
+            crate::render::check_resolution(width, height, channels, crate::render::DEFAULT_MEMORY_LIMIT)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
             let dir = OutDir::create(&out, force)?;
             let mut r = vislab_raster::Rasterizer::new(width, height, channels);
             let f = crate::render::render_all(&mut r, &s, &cam, frame);
             write_frame(&dir, &f, &s.scene.materials)?;
-            println!(
-                "wrote color.png, ids.png, depth.exr, gbuffer.exr to {}",
-                dir.root().display()
-            );
+            println!("wrote color.png, ids.png, depth.exr, gbuffer.exr to {}", dir.root().display());
             Ok(())
         }
-        Command::Bench {
-            what,
-            threads,
-            only,
-        } => {
+        Command::Bench { what, threads, only } => {
+            if what == "device" {
+                let v = crate::bench::device()?;
+                println!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
+                return Ok(());
+            }
             if what != "raster" {
-                return Err(Error::new(
-                    format!("bench {what}"),
-                    "unknown benchmark (expected raster)",
-                ));
+                return Err(Error::new(format!("bench {what}"), "unknown benchmark (expected raster or device)"));
             }
             let threads = match threads {
-                Some(0) => {
-                    return Err(Error::new("--threads 0", "thread count must be at least 1"))
-                }
+                Some(0) => return Err(Error::new("--threads 0", "thread count must be at least 1")),
                 Some(n) => vec![n],
                 None => vec![1, 2],
             };
             let v = crate::bench::raster(&threads, &only)?;
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?
-            );
+            println!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
+            Ok(())
+        }
+        Command::Trace { scene, path, frame, script, profile, width, height, out, force } => {
+            use vislab_raster::device::{Device, SimDevice};
+            let channels = vislab_raster::Channels::default();
+            crate::render::check_resolution(width, height, channels, crate::render::DEFAULT_MEMORY_LIMIT)?;
+            let profile = crate::profiles::load(&profile)?;
+            let s = scene.load()?;
+            let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
+            let text = std::fs::read_to_string(&script).map_err(|e| Error::io(&script, e))?;
+            let steps = crate::trace::parse(&text, &script.display().to_string(), &s.scene)?;
+            let dir = OutDir::create(&out, force)?;
+            let mut d = SimDevice::new(&s.scene, profile.clone(), width, height, channels);
+            d.record_timeline(true);
+            d.begin_frame(&cam, frame);
+            let results = crate::trace::run(&steps, &mut d, &s.scene, frame);
+            let stats = d.end_frame();
+            dir.write("trace.json", d.timeline().to_chrome_trace())?;
+            crate::gantt::save(
+                &dir,
+                "timeline",
+                &format!("{} frame {frame}, profile {}", s.scene.name, profile.name),
+                d.timeline(),
+            )?;
+            let results: Vec<_> = results.iter().map(|(q, r)| json!({"query": q, "result": r})).collect();
+            let summary = json!({"scene": s.scene.name, "path": path, "frame": frame, "profile": profile.name, "stats": frame_stats_json(&stats), "results": results});
+            dir.write_json("summary.json", &summary)?;
+            println!("frame {:.4} ms (CPU busy {:.4}, stall {:.4}; GPU busy {:.4}, idle {:.4}); wrote trace.json, timeline.png, summary.json to {}", stats.frame_ms, stats.cpu_busy_ms, stats.cpu_stall_ms, stats.gpu_busy_ms, stats.gpu_idle_ms, dir.root().display());
             Ok(())
         }
         Command::Golden { bless, dir } => {
@@ -294,9 +313,7 @@ pub fn run(command: Command) -> Result<()> {
                 ))
             }
         }
-        Command::Report { out, quick, force } => {
-            crate::report::run(&OutDir::create(&out, force)?, quick)
-        }
+        Command::Report { out, quick, force } => crate::report::run(&OutDir::create(&out, force)?, quick),
     }
 }
 
@@ -317,26 +334,22 @@ pub fn scene_info(s: &LoadedScene) -> serde_json::Value {
 }
 
 /// Writes a frame's images into `dir`: color.png, ids.png, depth.exr and gbuffer.exr.
-pub fn write_frame(
-    dir: &OutDir,
-    f: &vislab_raster::Frame,
-    materials: &[vislab_raster::Material],
-) -> Result<()> {
+pub fn write_frame(dir: &OutDir, f: &vislab_raster::Frame, materials: &[vislab_raster::Material]) -> Result<()> {
     use vislab_raster::images;
     let fail = |e: String| Error::new(dir.root().display().to_string(), e);
-    images::write_png(
-        &dir.path("color.png")?,
-        f.width,
-        f.height,
-        &images::shade(f, materials, &[]),
-    )
-    .map_err(fail)?;
-    images::write_png(
-        &dir.path("ids.png")?,
-        f.width,
-        f.height,
-        &images::id_colours(&f.ids),
-    )
-    .map_err(fail)?;
+    images::write_png(&dir.path("color.png")?, f.width, f.height, &images::shade(f, materials, &[])).map_err(fail)?;
+    images::write_png(&dir.path("ids.png")?, f.width, f.height, &images::id_colours(&f.ids)).map_err(fail)?;
     images::write_frame_exr(dir.root(), f).map_err(fail)
+}
+
+/// A frame's statistics as JSON, keys as in `FrameStats`.
+pub fn frame_stats_json(f: &vislab_raster::device::FrameStats) -> serde_json::Value {
+    json!({
+        "frame_ms": f.frame_ms, "cpu_busy_ms": f.cpu_busy_ms, "cpu_stall_ms": f.cpu_stall_ms,
+        "gpu_busy_ms": f.gpu_busy_ms, "gpu_idle_ms": f.gpu_idle_ms, "draw_calls": f.draw_calls,
+        "triangles": f.triangles, "fragments": f.fragments, "shaded_fragments": f.shaded_fragments,
+        "single_queries": f.single_queries, "multi_queries": f.multi_queries, "query_boxes": f.query_boxes,
+        "query_fragments": f.query_fragments, "state_changes": f.state_changes, "polls": f.polls,
+        "nodes": f.nodes, "sorted_items": f.sorted_items,
+    })
 }

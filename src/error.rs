@@ -14,19 +14,11 @@ pub struct Error {
 
 impl Error {
     pub fn new(input: impl Into<String>, message: impl Into<String>) -> Self {
-        Error {
-            input: input.into(),
-            line: None,
-            message: message.into(),
-        }
+        Error { input: input.into(), line: None, message: message.into() }
     }
 
     pub fn at_line(input: impl Into<String>, line: usize, message: impl Into<String>) -> Self {
-        Error {
-            input: input.into(),
-            line: Some(line),
-            message: message.into(),
-        }
+        Error { input: input.into(), line: Some(line), message: message.into() }
     }
 
     /// An I/O failure on `path`.

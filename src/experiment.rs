@@ -31,14 +31,15 @@ impl OutDir {
             let mut entries = std::fs::read_dir(root).map_err(|e| Error::io(root, e))?;
             let empty = entries.next().is_none();
             if !empty && !force && !root.join(MARKER).exists() {
-                return Err(Error::new(input, "folder exists, is not empty and was not written by vislab (use --force to write into it)"));
+                return Err(Error::new(
+                    input,
+                    "folder exists, is not empty and was not written by vislab (use --force to write into it)",
+                ));
             }
         }
         std::fs::create_dir_all(root).map_err(|e| Error::io(root, e))?;
         std::fs::write(root.join(MARKER), "written by vislab\n").map_err(|e| Error::io(root, e))?;
-        Ok(OutDir {
-            root: root.to_path_buf(),
-        })
+        Ok(OutDir { root: root.to_path_buf() })
     }
 
     pub fn root(&self) -> &Path {
@@ -49,11 +50,7 @@ impl OutDir {
     /// without `..`; subfolders are created.
     pub fn path(&self, name: &str) -> Result<PathBuf> {
         let rel = Path::new(name);
-        if rel.is_absolute()
-            || rel
-                .components()
-                .any(|c| matches!(c, std::path::Component::ParentDir))
-        {
+        if rel.is_absolute() || rel.components().any(|c| matches!(c, std::path::Component::ParentDir)) {
             return Err(Error::new(name, "output names must stay inside --out"));
         }
         let p = self.root.join(rel);
@@ -71,8 +68,7 @@ impl OutDir {
 
     /// Writes pretty JSON with a final newline.
     pub fn write_json(&self, name: &str, value: &serde_json::Value) -> Result<PathBuf> {
-        let mut s =
-            serde_json::to_string_pretty(value).map_err(|e| Error::new(name, e.to_string()))?;
+        let mut s = serde_json::to_string_pretty(value).map_err(|e| Error::new(name, e.to_string()))?;
         s.push('\n');
         self.write(name, s)
     }
@@ -92,18 +88,10 @@ pub fn csv(header: &[&str], rows: &[Vec<String>]) -> String {
             f.to_string()
         }
     };
-    let mut s = header
-        .iter()
-        .map(|h| field(h))
-        .collect::<Vec<_>>()
-        .join(",");
+    let mut s = header.iter().map(|h| field(h)).collect::<Vec<_>>().join(",");
     s.push('\n');
     for r in rows {
-        let _ = writeln!(
-            s,
-            "{}",
-            r.iter().map(|f| field(f)).collect::<Vec<_>>().join(",")
-        );
+        let _ = writeln!(s, "{}", r.iter().map(|f| field(f)).collect::<Vec<_>>().join(","));
     }
     s
 }
@@ -136,22 +124,13 @@ mod tests {
         OutDir::create(&dir, false).unwrap();
         assert!(out.path("../escape.txt").is_err());
         assert!(out.path("/etc/passwd").is_err());
-        assert_eq!(
-            std::fs::read_to_string(dir.join("precious.txt")).unwrap(),
-            "keep"
-        );
+        assert_eq!(std::fs::read_to_string(dir.join("precious.txt")).unwrap(), "keep");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn csv_quotes_when_needed() {
-        let s = csv(
-            &["a", "b"],
-            &[
-                vec!["1".into(), "x,y".into()],
-                vec!["say \"hi\"".into(), "2".into()],
-            ],
-        );
+        let s = csv(&["a", "b"], &[vec!["1".into(), "x,y".into()], vec!["say \"hi\"".into(), "2".into()]]);
         assert_eq!(s, "a,b\n1,\"x,y\"\n\"say \"\"hi\"\"\",2\n");
     }
 }

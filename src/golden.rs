@@ -36,14 +36,7 @@ pub fn view_name(path: &str, frame: u32) -> String {
 pub fn render_view(scene: &str, path: &str, frame: u32) -> Result<(Frame, Vec<[u8; 3]>)> {
     let s = scenes::load(scene, Scale::Tiny, 1)?;
     let cam = crate::render::camera_at(&s.path(path)?, frame)?;
-    let mut r = Rasterizer::new(
-        WIDTH,
-        HEIGHT,
-        Channels {
-            ids: true,
-            gbuffer: true,
-        },
-    );
+    let mut r = Rasterizer::new(WIDTH, HEIGHT, Channels { ids: true, gbuffer: true });
     let f = crate::render::render_all(&mut r, &s, &cam, frame);
     let colour = images::shade(&f, &s.scene.materials, &[]);
     Ok((f, colour))
@@ -55,22 +48,9 @@ pub fn bless(dir: &Path, scene: &str, path: &str, frame: u32) -> Result<()> {
     let out = dir.join(view_name(path, frame));
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
     let fail = |e: String| Error::new(out.display().to_string(), e);
-    images::write_exr(
-        &out.join("depth.exr"),
-        WIDTH,
-        HEIGHT,
-        "depth",
-        vec![("Z", f.depth.clone())],
-    )
-    .map_err(fail)?;
+    images::write_exr(&out.join("depth.exr"), WIDTH, HEIGHT, "depth", vec![("Z", f.depth.clone())]).map_err(fail)?;
     images::write_png(&out.join("color.png"), WIDTH, HEIGHT, &colour).map_err(fail)?;
-    images::write_png(
-        &out.join("ids.png"),
-        WIDTH,
-        HEIGHT,
-        &images::id_colours(&f.ids),
-    )
-    .map_err(fail)
+    images::write_png(&out.join("ids.png"), WIDTH, HEIGHT, &images::id_colours(&f.ids)).map_err(fail)
 }
 
 /// How a fresh render differs from its golden files.
@@ -91,13 +71,7 @@ impl Comparison {
 
 /// Compares one view with its golden files in `dir`; writes `diff_*.png` (differing
 /// pixels in red) into `diff_dir` when it fails.
-pub fn compare(
-    dir: &Path,
-    diff_dir: &Path,
-    scene: &str,
-    path: &str,
-    frame: u32,
-) -> Result<Comparison> {
+pub fn compare(dir: &Path, diff_dir: &Path, scene: &str, path: &str, frame: u32) -> Result<Comparison> {
     let name = view_name(path, frame);
     let gold = dir.join(&name);
     let (f, colour) = render_view(scene, path, frame)?;
@@ -116,20 +90,15 @@ pub fn compare(
         .ok_or_else(|| Error::new(gold.display().to_string(), "no Z channel"))?;
     let read_png = |file: &str| -> Result<Vec<[u8; 3]>> {
         let p = gold.join(file);
-        let img = image::open(&p)
-            .map_err(|e| Error::new(p.display().to_string(), e.to_string()))?
-            .to_rgb8();
+        let img = image::open(&p).map_err(|e| Error::new(p.display().to_string(), e.to_string()))?.to_rgb8();
         Ok(img.pixels().map(|p| p.0).collect())
     };
     let (gold_colour, gold_ids) = (read_png("color.png")?, read_png("ids.png")?);
     let ids = images::id_colours(&f.ids);
     let n = (WIDTH * HEIGHT) as usize;
-    let depth_bad: Vec<bool> = (0..n)
-        .map(|i| (f.depth[i] - z[i]).abs() > DEPTH_TOLERANCE)
-        .collect();
-    let colour_bad: Vec<bool> = (0..n)
-        .map(|i| (0..3).any(|c| colour[i][c].abs_diff(gold_colour[i][c]) > COLOUR_TOLERANCE))
-        .collect();
+    let depth_bad: Vec<bool> = (0..n).map(|i| (f.depth[i] - z[i]).abs() > DEPTH_TOLERANCE).collect();
+    let colour_bad: Vec<bool> =
+        (0..n).map(|i| (0..3).any(|c| colour[i][c].abs_diff(gold_colour[i][c]) > COLOUR_TOLERANCE)).collect();
     let ids_bad: Vec<bool> = (0..n).map(|i| ids[i] != gold_ids[i]).collect();
     let share = |v: &[bool]| v.iter().filter(|&&b| b).count() as f64 / n as f64;
     let c = Comparison {
@@ -139,23 +108,12 @@ pub fn compare(
     };
     if !c.passes() {
         std::fs::create_dir_all(diff_dir).map_err(|e| Error::io(diff_dir, e))?;
-        for (kind, bad) in [
-            ("depth", &depth_bad),
-            ("color", &colour_bad),
-            ("ids", &ids_bad),
-        ] {
+        for (kind, bad) in [("depth", &depth_bad), ("color", &colour_bad), ("ids", &ids_bad)] {
             let px: Vec<[u8; 3]> = (0..n)
-                .map(|i| {
-                    if bad[i] {
-                        [255, 0, 0]
-                    } else {
-                        [colour[i][0] / 3, colour[i][1] / 3, colour[i][2] / 3]
-                    }
-                })
+                .map(|i| if bad[i] { [255, 0, 0] } else { [colour[i][0] / 3, colour[i][1] / 3, colour[i][2] / 3] })
                 .collect();
             let p = diff_dir.join(format!("diff_{name}_{kind}.png"));
-            images::write_png(&p, WIDTH, HEIGHT, &px)
-                .map_err(|e| Error::new(p.display().to_string(), e))?;
+            images::write_png(&p, WIDTH, HEIGHT, &px).map_err(|e| Error::new(p.display().to_string(), e))?;
         }
     }
     Ok(c)

@@ -11,12 +11,15 @@ pub mod charts;
 pub mod cli;
 pub mod error;
 pub mod experiment;
+pub mod gantt;
 pub mod golden;
 pub mod obj;
+pub mod profiles;
 pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scenes;
+pub mod trace;
 pub mod walkthrough;
 
 pub use error::{Error, Result};
@@ -27,11 +30,7 @@ use vislab_raster::Scene;
 /// The culling hierarchy of `scene` at `frame` (dynamic objects at their place then).
 pub fn build_hierarchy(scene: &Scene, frame: u32, params: HierarchyParams) -> ObjectHierarchy {
     let bounds: Vec<_> = scene.objects.iter().map(|o| o.bounds(frame)).collect();
-    let tris: Vec<u64> = scene
-        .objects
-        .iter()
-        .map(|o| o.mesh.triangle_count() as u64)
-        .collect();
+    let tris: Vec<u64> = scene.objects.iter().map(|o| o.mesh.triangle_count() as u64).collect();
     let dynamic: Vec<bool> = scene.objects.iter().map(|o| o.is_dynamic()).collect();
     ObjectHierarchy::build(&bounds, &tris, &dynamic, params)
 }

@@ -21,53 +21,22 @@ pub fn load(path: &Path) -> Result<Scene> {
     validate(&bytes, &name)?;
     let (models, materials) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS)
         .map_err(|e| Error::new(&name, format!("OBJ parse error: {e}")))?;
-    let mut scene = Scene {
-        name: path
-            .file_stem()
-            .map_or("obj".into(), |s| s.to_string_lossy().into_owned()),
-        ..Scene::default()
-    };
-    scene.materials.push(Material {
-        name: "default".into(),
-        albedo: Vec3::splat(0.8),
-        shader_cost: 1.0,
-    });
+    let mut scene =
+        Scene { name: path.file_stem().map_or("obj".into(), |s| s.to_string_lossy().into_owned()), ..Scene::default() };
+    scene.materials.push(Material { name: "default".into(), albedo: Vec3::splat(0.8), shader_cost: 1.0 });
     for m in materials.unwrap_or_default() {
         let albedo = m.diffuse.map_or(Vec3::splat(0.8), Vec3::from);
-        scene.materials.push(Material {
-            name: m.name,
-            albedo,
-            shader_cost: 1.0,
-        });
+        scene.materials.push(Material { name: m.name, albedo, shader_cost: 1.0 });
     }
     for model in models {
         let mesh = Mesh {
-            positions: model
-                .mesh
-                .positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2]))
-                .collect(),
-            triangles: model
-                .mesh
-                .indices
-                .chunks_exact(3)
-                .map(|t| [t[0], t[1], t[2]])
-                .collect(),
+            positions: model.mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
+            triangles: model.mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
         };
-        let material = model
-            .mesh
-            .material_id
-            .map_or(0, |m| (m + 1).min(scene.materials.len() - 1)) as u32;
+        let material = model.mesh.material_id.map_or(0, |m| (m + 1).min(scene.materials.len() - 1)) as u32;
         for (k, part) in split(mesh, MAX_OBJECT_TRIANGLES).into_iter().enumerate() {
-            let label = if k == 0 {
-                model.name.clone()
-            } else {
-                format!("{}#{k}", model.name)
-            };
-            scene
-                .objects
-                .push(Object::new(label, part, material, Motion::Static));
+            let label = if k == 0 { model.name.clone() } else { format!("{}#{k}", model.name) };
+            scene.objects.push(Object::new(label, part, material, Motion::Static));
         }
     }
     if scene.objects.is_empty() {
@@ -83,28 +52,13 @@ pub fn validate(bytes: &[u8], name: &str) -> Result<()> {
     }
     if let Some(pos) = bytes.iter().position(|&b| b == 0) {
         let line = bytes[..pos].iter().filter(|&&b| b == b'\n').count() + 1;
-        return Err(Error::at_line(
-            name,
-            line,
-            "binary data (NUL byte): not a text OBJ file",
-        ));
+        return Err(Error::at_line(name, line, "binary data (NUL byte): not a text OBJ file"));
     }
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1;
-        Error::at_line(
-            name,
-            line,
-            "binary data (invalid UTF-8): not a text OBJ file",
-        )
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        Error::at_line(name, line, "binary data (invalid UTF-8): not a text OBJ file")
     })?;
-    let vertex_total = text
-        .lines()
-        .filter(|l| l.split_whitespace().next() == Some("v"))
-        .count() as i64;
+    let vertex_total = text.lines().filter(|l| l.split_whitespace().next() == Some("v")).count() as i64;
     let mut counts = [0i64; 3]; // v, vt, vn seen so far
     let mut faces = 0usize;
     for (i, raw) in text.lines().enumerate() {
@@ -117,49 +71,28 @@ pub fn validate(bytes: &[u8], name: &str) -> Result<()> {
             "v" | "vn" | "vt" => {
                 let need = if word == "vt" { 1 } else { 3 };
                 if args.len() < need {
-                    return Err(err(format!(
-                        "'{word}' needs {need} coordinates, found {} (truncated?)",
-                        args.len()
-                    )));
+                    return Err(err(format!("'{word}' needs {need} coordinates, found {} (truncated?)", args.len())));
                 }
                 for a in &args {
-                    let v: f32 = a
-                        .parse()
-                        .map_err(|_| err(format!("'{word}': '{a}' is not a number")))?;
+                    let v: f32 = a.parse().map_err(|_| err(format!("'{word}': '{a}' is not a number")))?;
                     if !v.is_finite() {
-                        return Err(err(format!(
-                            "'{word}': coordinate '{a}' is NaN or infinite"
-                        )));
+                        return Err(err(format!("'{word}': coordinate '{a}' is NaN or infinite")));
                     }
                 }
-                counts[["v", "vt", "vn"]
-                    .iter()
-                    .position(|w| *w == word)
-                    .unwrap_or(0)] += 1;
+                counts[["v", "vt", "vn"].iter().position(|w| *w == word).unwrap_or(0)] += 1;
             }
             "f" => {
                 if args.len() < 3 {
-                    return Err(err(format!(
-                        "face needs at least 3 vertices, found {} (truncated?)",
-                        args.len()
-                    )));
+                    return Err(err(format!("face needs at least 3 vertices, found {} (truncated?)", args.len())));
                 }
                 for a in &args {
                     for (slot, part) in a.split('/').enumerate().take(3) {
                         if part.is_empty() && slot > 0 {
                             continue;
                         }
-                        let idx: i64 = part
-                            .parse()
-                            .map_err(|_| err(format!("face: '{a}' is not a vertex reference")))?;
-                        let (defined, total) = (
-                            counts[slot],
-                            if slot == 0 {
-                                vertex_total
-                            } else {
-                                counts[slot]
-                            },
-                        );
+                        let idx: i64 =
+                            part.parse().map_err(|_| err(format!("face: '{a}' is not a vertex reference")))?;
+                        let (defined, total) = (counts[slot], if slot == 0 { vertex_total } else { counts[slot] });
                         let resolved = if idx < 0 { defined + idx + 1 } else { idx };
                         if idx == 0 || resolved < 1 || resolved > total.max(defined) {
                             let what = ["vertex", "texture coordinate", "normal"][slot];
@@ -196,9 +129,7 @@ pub fn split(mesh: Mesh, max: usize) -> Vec<Mesh> {
             parts.push((lo, hi));
             continue;
         }
-        let b = vislab_raster::Aabb::from_points(
-            tris[lo..hi].iter().map(centroid).collect::<Vec<_>>().iter(),
-        );
+        let b = vislab_raster::Aabb::from_points(tris[lo..hi].iter().map(centroid).collect::<Vec<_>>().iter());
         let e = b.extent();
         let axis = if e.x >= e.y && e.x >= e.z {
             0
@@ -208,9 +139,7 @@ pub fn split(mesh: Mesh, max: usize) -> Vec<Mesh> {
             2
         };
         let mid = lo + (hi - lo) / 2;
-        tris[lo..hi].select_nth_unstable_by(mid - lo, |a, b| {
-            centroid(a)[axis].total_cmp(&centroid(b)[axis])
-        });
+        tris[lo..hi].select_nth_unstable_by(mid - lo, |a, b| centroid(a)[axis].total_cmp(&centroid(b)[axis]));
         stack.push((mid, hi));
         stack.push((lo, mid));
     }
@@ -247,9 +176,7 @@ mod tests {
             m.triangles.push([3 * k, 3 * k + 1, 3 * k + 2]);
         }
         let parts = split(m.clone(), 128);
-        assert!(parts
-            .iter()
-            .all(|p| p.triangles.len() <= 128 && !p.triangles.is_empty()));
+        assert!(parts.iter().all(|p| p.triangles.len() <= 128 && !p.triangles.is_empty()));
         assert_eq!(parts.iter().map(|p| p.triangles.len()).sum::<usize>(), 1000);
         let area = |m: &Mesh| -> f32 {
             m.triangles

@@ -12,26 +12,16 @@ pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
 /// Checks a resolution before any buffer is allocated.
 pub fn check_resolution(width: u32, height: u32, channels: Channels, limit: u64) -> Result<()> {
     if width == 0 || height == 0 {
-        return Err(Error::new(
-            format!("--width {width} --height {height}"),
-            "width and height must be at least 1",
-        ));
+        return Err(Error::new(format!("--width {width} --height {height}"), "width and height must be at least 1"));
     }
     if width > 16384 || height > 16384 {
-        return Err(Error::new(
-            format!("--width {width} --height {height}"),
-            "width and height must be at most 16384",
-        ));
+        return Err(Error::new(format!("--width {width} --height {height}"), "width and height must be at most 16384"));
     }
     let bytes = Rasterizer::buffer_bytes(width, height, channels);
     if bytes > limit {
         return Err(Error::new(
             format!("--width {width} --height {height}"),
-            format!(
-                "buffers would take {} MiB, over the limit of {} MiB",
-                bytes >> 20,
-                limit >> 20
-            ),
+            format!("buffers would take {} MiB, over the limit of {} MiB", bytes >> 20, limit >> 20),
         ));
     }
     Ok(())

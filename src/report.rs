@@ -29,12 +29,7 @@ pub fn run(out: &OutDir, quick: bool) -> Result<()> {
             h.nodes.len().to_string(),
             leaves.to_string(),
         ]);
-        let sizes: Vec<f64> = s
-            .scene
-            .objects
-            .iter()
-            .map(|o| (o.mesh.triangle_count() as f64).log10())
-            .collect();
+        let sizes: Vec<f64> = s.scene.objects.iter().map(|o| (o.mesh.triangle_count() as f64).log10()).collect();
         let chart = format!("{name}_object_sizes");
         charts::save(
             out,
@@ -50,11 +45,7 @@ pub fn run(out: &OutDir, quick: bool) -> Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    out.write_csv(
-        "scenes.csv",
-        &["scene", "triangles", "objects", "bvh_nodes", "leaves"],
-        &csv_rows,
-    )?;
+    out.write_csv("scenes.csv", &["scene", "triangles", "objects", "bvh_nodes", "leaves"], &csv_rows)?;
     let html = format!(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>vislab report</title>\n<style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}td:last-child,td:first-child{{text-align:left}}</style></head><body>\n\
 <h1>vislab report</h1>\n<p>Scale: <b>{}</b>. Command: <code>vislab report{}</code>. Raw table: <a href=\"scenes.csv\">scenes.csv</a>.</p>\n\

@@ -73,14 +73,8 @@ impl CameraPath {
 
     /// Parses the file format; `source` names the input in errors.
     pub fn parse(text: &str, source: &str) -> Result<CameraPath> {
-        let mut path = CameraPath {
-            name: "custom".into(),
-            frames: 0,
-            fov_deg: 60.0,
-            near: 0.1,
-            far: 1000.0,
-            keys: vec![],
-        };
+        let mut path =
+            CameraPath { name: "custom".into(), frames: 0, fov_deg: 60.0, near: 0.1, far: 1000.0, keys: vec![] };
         for (i, raw) in text.lines().enumerate() {
             let line = raw.split('#').next().unwrap_or("").trim();
             let err = |m: String| Error::at_line(source, i + 1, m);
@@ -102,9 +96,7 @@ impl CameraPath {
                 "frames" => {
                     let f = number("frames")?;
                     if f < 1.0 || f.fract() != 0.0 || f > 1e7 {
-                        return Err(err(format!(
-                            "frames must be a whole number from 1 to 10000000, got {f}"
-                        )));
+                        return Err(err(format!("frames must be a whole number from 1 to 10000000, got {f}")));
                     }
                     path.frames = f as u32;
                 }
@@ -112,25 +104,17 @@ impl CameraPath {
                 "near" => path.near = number("near")?,
                 "far" => path.far = number("far")?,
                 "key" => {
-                    let v: Vec<f32> = nums
-                        .iter()
-                        .filter_map(|s| s.parse::<f32>().ok())
-                        .filter(|v| v.is_finite())
-                        .collect();
+                    let v: Vec<f32> =
+                        nums.iter().filter_map(|s| s.parse::<f32>().ok()).filter(|v| v.is_finite()).collect();
                     if nums.len() != 6 || v.len() != 6 {
-                        return Err(err(
-                            "key takes six finite numbers: eye x y z, target x y z".into()
-                        ));
+                        return Err(err("key takes six finite numbers: eye x y z, target x y z".into()));
                     }
-                    path.keys.push(Key {
-                        eye: Vec3::new(v[0], v[1], v[2]),
-                        target: Vec3::new(v[3], v[4], v[5]),
-                    });
+                    path.keys.push(Key { eye: Vec3::new(v[0], v[1], v[2]), target: Vec3::new(v[3], v[4], v[5]) });
                 }
                 other => {
                     return Err(err(format!(
-                    "unknown statement '{other}' (expected name, frames, fov, near, far or key)"
-                )))
+                        "unknown statement '{other}' (expected name, frames, fov, near, far or key)"
+                    )))
                 }
             }
         }
@@ -153,11 +137,7 @@ impl CameraPath {
         if !(self.near > 0.0 && self.far > self.near) {
             return bad("near and far must satisfy 0 < near < far");
         }
-        if self
-            .keys
-            .iter()
-            .any(|k| (k.target - k.eye).length_squared() < 1e-12)
-        {
+        if self.keys.iter().any(|k| (k.target - k.eye).length_squared() < 1e-12) {
             return bad("a key's target equals its eye position");
         }
         Ok(())
@@ -170,20 +150,10 @@ impl CameraPath {
         let keys = (0..=12)
             .map(|k| {
                 let a = std::f32::consts::TAU * k as f32 / 12.0;
-                Key {
-                    eye: c + Vec3::new(r * a.cos(), 0.35 * r, r * a.sin()),
-                    target: c,
-                }
+                Key { eye: c + Vec3::new(r * a.cos(), 0.35 * r, r * a.sin()), target: c }
             })
             .collect();
-        CameraPath {
-            name: "auto/orbit".into(),
-            frames,
-            fov_deg: 60.0,
-            near: r * 1e-3,
-            far: r * 4.0,
-            keys,
-        }
+        CameraPath { name: "auto/orbit".into(), frames, fov_deg: 60.0, near: r * 1e-3, far: r * 4.0, keys }
     }
 
     /// `auto/fly`: through the bounds along their long diagonal at a low, middle and high
@@ -203,32 +173,18 @@ impl CameraPath {
             .iter()
             .enumerate()
             .map(|(i, &eye)| {
-                let next = if i + 1 < eyes.len() {
-                    eyes[i + 1]
-                } else {
-                    eye + (eye - eyes[i - 1])
-                };
+                let next = if i + 1 < eyes.len() { eyes[i + 1] } else { eye + (eye - eyes[i - 1]) };
                 Key { eye, target: next }
             })
             .collect();
         let d = e.length();
-        CameraPath {
-            name: "auto/fly".into(),
-            frames,
-            fov_deg: 60.0,
-            near: d * 1e-4,
-            far: d * 2.0,
-            keys,
-        }
+        CameraPath { name: "auto/fly".into(), frames, fov_deg: 60.0, near: d * 1e-4, far: d * 2.0, keys }
     }
 }
 
 fn catmull_rom(p0: Vec3, p1: Vec3, p2: Vec3, p3: Vec3, t: f32) -> Vec3 {
     let (t2, t3) = (t * t, t * t * t);
-    0.5 * (2.0 * p1
-        + (p2 - p0) * t
-        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2
-        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
+    0.5 * (2.0 * p1 + (p2 - p0) * t + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2 + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
 }
 
 #[cfg(test)]
@@ -243,18 +199,9 @@ mod tests {
             near: 0.5,
             far: 900.0,
             keys: vec![
-                Key {
-                    eye: Vec3::ZERO,
-                    target: Vec3::NEG_Z,
-                },
-                Key {
-                    eye: Vec3::new(10.0, 0.0, 0.0),
-                    target: Vec3::new(10.0, 0.0, -1.0),
-                },
-                Key {
-                    eye: Vec3::new(10.0, 5.0, 0.0),
-                    target: Vec3::new(10.0, 5.0, -1.0),
-                },
+                Key { eye: Vec3::ZERO, target: Vec3::NEG_Z },
+                Key { eye: Vec3::new(10.0, 0.0, 0.0), target: Vec3::new(10.0, 0.0, -1.0) },
+                Key { eye: Vec3::new(10.0, 5.0, 0.0), target: Vec3::new(10.0, 5.0, -1.0) },
             ],
         }
     }
@@ -263,18 +210,9 @@ mod tests {
     fn passes_through_keys() {
         let p = sample();
         assert!(p.camera(0).position.abs_diff_eq(Vec3::ZERO, 1e-5));
-        assert!(p
-            .camera(5)
-            .position
-            .abs_diff_eq(Vec3::new(10.0, 0.0, 0.0), 1e-4));
-        assert!(p
-            .camera(10)
-            .position
-            .abs_diff_eq(Vec3::new(10.0, 5.0, 0.0), 1e-4));
-        assert!(p
-            .camera(99)
-            .position
-            .abs_diff_eq(Vec3::new(10.0, 5.0, 0.0), 1e-4));
+        assert!(p.camera(5).position.abs_diff_eq(Vec3::new(10.0, 0.0, 0.0), 1e-4));
+        assert!(p.camera(10).position.abs_diff_eq(Vec3::new(10.0, 5.0, 0.0), 1e-4));
+        assert!(p.camera(99).position.abs_diff_eq(Vec3::new(10.0, 5.0, 0.0), 1e-4));
     }
 
     #[test]
@@ -286,11 +224,7 @@ mod tests {
     #[test]
     fn parse_errors_name_the_line() {
         let cases = [
-            (
-                "frames 10\nkey 0 0 0 1 1 1\nkey 0 0 1\n",
-                3,
-                "six finite numbers",
-            ),
+            ("frames 10\nkey 0 0 0 1 1 1\nkey 0 0 1\n", 3, "six finite numbers"),
             ("frames ten\n", 1, "finite number"),
             ("frames 0\n", 1, "whole number"),
             ("frames 5\nwobble 3\n", 2, "unknown statement"),
@@ -303,11 +237,7 @@ mod tests {
         }
         let e = CameraPath::parse("frames 5\nkey 0 0 0 1 1 1\n", "p.path").unwrap_err();
         assert!(e.message.contains("two 'key'"), "{e}");
-        let e = CameraPath::parse(
-            "frames 5\nnear 0\nkey 0 0 0 1 1 1\nkey 1 0 0 1 1 1\n",
-            "p.path",
-        )
-        .unwrap_err();
+        let e = CameraPath::parse("frames 5\nnear 0\nkey 0 0 0 1 1 1\nkey 1 0 0 1 1 1\n", "p.path").unwrap_err();
         assert!(e.message.contains("near"), "{e}");
     }
 

@@ -29,52 +29,16 @@ fn malformed_obj_files_give_one_line_errors_with_exit_code_2() {
     let cases: &[(&str, &[u8], &str)] = &[
         ("empty.obj", b"", "empty file"),
         ("comments.obj", b"# nothing here\nv 0 0 0\n", "no faces"),
-        (
-            "binary.obj",
-            b"v 0 0 0\n\x00\x01\x02\xff",
-            ":2: binary data",
-        ),
+        ("binary.obj", b"v 0 0 0\n\x00\x01\x02\xff", ":2: binary data"),
         ("latin1.obj", b"v 0 0 0\nv 1 0 0\n\xe9\n", ":3: binary data"),
-        (
-            "truncated.obj",
-            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2",
-            ":4: face needs at least 3 vertices",
-        ),
-        (
-            "shortv.obj",
-            b"v 0 0 0\nv 1 0\n",
-            ":2: 'v' needs 3 coordinates",
-        ),
-        (
-            "word.obj",
-            b"v 0 zero 0\n",
-            ":1: 'v': 'zero' is not a number",
-        ),
-        (
-            "nan.obj",
-            b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n",
-            ":2: 'v': coordinate 'NaN' is NaN or infinite",
-        ),
-        (
-            "inf.obj",
-            b"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n",
-            ":3: 'v': coordinate 'inf'",
-        ),
-        (
-            "range.obj",
-            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
-            ":4: face: vertex index 4 out of range",
-        ),
-        (
-            "zero.obj",
-            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
-            ":4: face: vertex index 0 out of range",
-        ),
-        (
-            "negative.obj",
-            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
-            ":4: face: vertex index -4 out of range",
-        ),
+        ("truncated.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2", ":4: face needs at least 3 vertices"),
+        ("shortv.obj", b"v 0 0 0\nv 1 0\n", ":2: 'v' needs 3 coordinates"),
+        ("word.obj", b"v 0 zero 0\n", ":1: 'v': 'zero' is not a number"),
+        ("nan.obj", b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n", ":2: 'v': coordinate 'NaN' is NaN or infinite"),
+        ("inf.obj", b"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", ":3: 'v': coordinate 'inf'"),
+        ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", ":4: face: vertex index 4 out of range"),
+        ("zero.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", ":4: face: vertex index 0 out of range"),
+        ("negative.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n", ":4: face: vertex index -4 out of range"),
         (
             "normal.obj",
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//2\n",
@@ -89,14 +53,8 @@ fn malformed_obj_files_give_one_line_errors_with_exit_code_2() {
         assert_eq!(out.status.code(), Some(2), "{name}: {err}");
         assert_eq!(err.lines().count(), 1, "{name}: not one line: {err}");
         assert!(err.starts_with("vislab: error: "), "{name}: {err}");
-        assert!(
-            err.contains(name),
-            "{name}: error does not name the file: {err}"
-        );
-        assert!(
-            err.contains(expect),
-            "{name}: expected '{expect}' in: {err}"
-        );
+        assert!(err.contains(name), "{name}: error does not name the file: {err}");
+        assert!(err.contains(expect), "{name}: expected '{expect}' in: {err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -105,11 +63,7 @@ fn malformed_obj_files_give_one_line_errors_with_exit_code_2() {
 fn a_valid_obj_loads_with_groups_as_objects() {
     let dir = temp("ok");
     let path = dir.join("two.obj");
-    std::fs::write(
-        &path,
-        "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\no b\nf 2 4 3\nf -1 -2 -3\n",
-    )
-    .unwrap();
+    std::fs::write(&path, "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\no b\nf 2 4 3\nf -1 -2 -3\n").unwrap();
     let out = vislab(&["scene-info", "--scene", path.to_str().unwrap()], None);
     assert!(out.status.success(), "{}", stderr(&out));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -129,107 +83,36 @@ fn bad_arguments_exit_with_code_2() {
     ] {
         let out = vislab(args, None);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
-        assert_eq!(
-            stderr(&out).lines().count(),
-            1,
-            "{args:?}: {}",
-            stderr(&out)
-        );
+        assert_eq!(stderr(&out).lines().count(), 1, "{args:?}: {}", stderr(&out));
     }
 }
 
 #[test]
 fn scene_info_is_deterministic_across_runs_and_thread_counts() {
     for scene in ["city", "powerplant", "office", "cathedral"] {
-        let args = [
-            "scene-info",
-            "--scene",
-            scene,
-            "--scale",
-            "tiny",
-            "--seed",
-            "7",
-        ];
-        let runs: Vec<Output> = [None, None, Some("1"), Some("2")]
-            .iter()
-            .map(|t| vislab(&args, *t))
-            .collect();
+        let args = ["scene-info", "--scene", scene, "--scale", "tiny", "--seed", "7"];
+        let runs: Vec<Output> = [None, None, Some("1"), Some("2")].iter().map(|t| vislab(&args, *t)).collect();
         assert!(runs[0].status.success());
         let v: serde_json::Value = serde_json::from_slice(&runs[0].stdout).unwrap();
         let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
-        assert_eq!(
-            keys,
-            [
-                "scene",
-                "scale",
-                "seed",
-                "triangles",
-                "objects",
-                "bvh_nodes",
-                "bounds",
-                "hash"
-            ]
-        );
+        assert_eq!(keys, ["scene", "scale", "seed", "triangles", "objects", "bvh_nodes", "bounds", "hash"]);
         for r in &runs[1..] {
-            assert_eq!(
-                r.stdout, runs[0].stdout,
-                "{scene}: output differs between runs"
-            );
+            assert_eq!(r.stdout, runs[0].stdout, "{scene}: output differs between runs");
         }
     }
     // A different seed changes a seeded scene.
-    let a = vislab(
-        &[
-            "scene-info",
-            "--scene",
-            "city",
-            "--scale",
-            "tiny",
-            "--seed",
-            "1",
-        ],
-        None,
-    );
-    let b = vislab(
-        &[
-            "scene-info",
-            "--scene",
-            "city",
-            "--scale",
-            "tiny",
-            "--seed",
-            "2",
-        ],
-        None,
-    );
+    let a = vislab(&["scene-info", "--scene", "city", "--scale", "tiny", "--seed", "1"], None);
+    let b = vislab(&["scene-info", "--scene", "city", "--scale", "tiny", "--seed", "2"], None);
     assert_ne!(a.stdout, b.stdout);
 }
 
 #[test]
 fn paths_round_trip_through_files() {
     let dir = temp("paths");
-    let out = vislab(
-        &[
-            "paths",
-            "--scene",
-            "city",
-            "--scale",
-            "tiny",
-            "--out",
-            dir.to_str().unwrap(),
-            "--force",
-        ],
-        None,
-    );
+    let out = vislab(&["paths", "--scene", "city", "--scale", "tiny", "--out", dir.to_str().unwrap(), "--force"], None);
     assert!(out.status.success(), "{}", stderr(&out));
     let listing = String::from_utf8_lossy(&out.stdout);
-    for name in [
-        "city/street",
-        "city/rooftop",
-        "city/turns",
-        "auto/orbit",
-        "auto/fly",
-    ] {
+    for name in ["city/street", "city/rooftop", "city/turns", "auto/orbit", "auto/fly"] {
         assert!(listing.contains(name), "{name} missing from {listing}");
     }
     let text = std::fs::read_to_string(dir.join("city_street.path")).unwrap();

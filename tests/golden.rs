@@ -10,11 +10,7 @@ fn renders_match_the_golden_images() {
     let diff = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-diff");
     for (scene, path, frame) in golden::VIEWS {
         let c = golden::compare(&dir, &diff, scene, path, frame).unwrap();
-        assert!(
-            c.passes(),
-            "{path} frame {frame}: {c:?}; diff images in {}",
-            diff.display()
-        );
+        assert!(c.passes(), "{path} frame {frame}: {c:?}; diff images in {}", diff.display());
     }
 }
 
@@ -29,8 +25,5 @@ fn a_wrong_golden_image_fails_and_leaves_a_diff() {
     std::fs::rename(&from, &to).unwrap();
     let c = golden::compare(&tmp, &tmp.join("diff"), "city", "city/street", 10).unwrap();
     assert!(!c.passes(), "{c:?}");
-    assert!(tmp
-        .join("diff")
-        .join("diff_city_street_10_depth.png")
-        .exists());
+    assert!(tmp.join("diff").join("diff_city_street_10_depth.png").exists());
 }

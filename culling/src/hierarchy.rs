@@ -49,10 +49,7 @@ pub struct HierarchyParams {
 
 impl Default for HierarchyParams {
     fn default() -> Self {
-        HierarchyParams {
-            max_objects_per_leaf: 4,
-            leaf_triangles: 2_000,
-        }
+        HierarchyParams { max_objects_per_leaf: 4, leaf_triangles: 2_000 }
     }
 }
 
@@ -76,19 +73,10 @@ impl ObjectHierarchy {
     /// Builds the hierarchy over objects given by their world `bounds` at the current
     /// frame, `triangles` per object, and whether each is `dynamic`. The root is node 0;
     /// with no objects it is an empty leaf.
-    pub fn build(
-        bounds: &[Aabb],
-        triangles: &[u64],
-        dynamic: &[bool],
-        params: HierarchyParams,
-    ) -> Self {
+    pub fn build(bounds: &[Aabb], triangles: &[u64], dynamic: &[bool], params: HierarchyParams) -> Self {
         assert!(bounds.len() == triangles.len() && bounds.len() == dynamic.len());
-        let statics: Vec<u32> = (0..bounds.len() as u32)
-            .filter(|&i| !dynamic[i as usize])
-            .collect();
-        let dynamics: Vec<u32> = (0..bounds.len() as u32)
-            .filter(|&i| dynamic[i as usize])
-            .collect();
+        let statics: Vec<u32> = (0..bounds.len() as u32).filter(|&i| !dynamic[i as usize]).collect();
+        let dynamics: Vec<u32> = (0..bounds.len() as u32).filter(|&i| dynamic[i as usize]).collect();
         let joint_root = !statics.is_empty() && !dynamics.is_empty();
         let mut h = ObjectHierarchy {
             nodes: Vec::new(),
@@ -172,14 +160,7 @@ impl ObjectHierarchy {
         let bvh = build_bvh2(&boxes, config, &mut build_time);
         let parent = self.joint_root.then_some(0);
         let mut preorder = Vec::new();
-        self.copy_bvh(
-            &bvh,
-            0,
-            statics,
-            parent,
-            parent.map_or(0, |_| 1),
-            &mut preorder,
-        );
+        self.copy_bvh(&bvh, 0, statics, parent, parent.map_or(0, |_| 1), &mut preorder);
         self.finish_subtree(&preorder);
     }
 
@@ -232,13 +213,7 @@ impl ObjectHierarchy {
         self.nodes.truncate(self.dynamic_start as usize);
         let parent = self.joint_root.then_some(0);
         let mut preorder = Vec::new();
-        let d = self.median_split(
-            start..end,
-            bounds,
-            parent,
-            parent.map_or(0, |_| 1),
-            &mut preorder,
-        );
+        let d = self.median_split(start..end, bounds, parent, parent.map_or(0, |_| 1), &mut preorder);
         self.finish_subtree(&preorder);
         if self.joint_root {
             let s = 1;
@@ -260,9 +235,7 @@ impl ObjectHierarchy {
         preorder: &mut Vec<NodeId>,
     ) -> NodeId {
         let slice = &mut self.objects[range.start as usize..range.end as usize];
-        let node_bounds = slice
-            .iter()
-            .fold(Aabb::EMPTY, |b, &o| b.union(&bounds[o as usize]));
+        let node_bounds = slice.iter().fold(Aabb::EMPTY, |b, &o| b.union(&bounds[o as usize]));
         let id = self.nodes.len() as NodeId;
         self.nodes.push(Node {
             bounds: node_bounds,
@@ -306,11 +279,7 @@ impl ObjectHierarchy {
         for &id in preorder.iter().rev() {
             let tris = match self.nodes[id as usize].children {
                 Some([a, b]) => self.nodes[a as usize].triangles + self.nodes[b as usize].triangles,
-                None => self
-                    .objects_of(id)
-                    .iter()
-                    .map(|&o| self.object_triangles[o as usize])
-                    .sum(),
+                None => self.objects_of(id).iter().map(|&o| self.object_triangles[o as usize]).sum(),
             };
             self.nodes[id as usize].triangles = tris;
         }
@@ -319,9 +288,7 @@ impl ObjectHierarchy {
         let mut below_leaf = vec![false; self.nodes.len()];
         for &id in preorder {
             let n = &self.nodes[id as usize];
-            let hidden = n
-                .parent
-                .is_some_and(|p| self.nodes[p as usize].virtual_leaf || below_leaf[p as usize]);
+            let hidden = n.parent.is_some_and(|p| self.nodes[p as usize].virtual_leaf || below_leaf[p as usize]);
             let leaf = n.children.is_none() || n.triangles <= limit;
             below_leaf[id as usize] = hidden;
             self.nodes[id as usize].virtual_leaf = leaf && !hidden;
@@ -332,8 +299,6 @@ impl ObjectHierarchy {
     /// classifications: a node is visible if any object below it was (thesis 4.3.6.1).
     /// Returns one flag per node of [`ObjectHierarchy::dynamic_nodes`].
     pub fn pull_up_visibility(&self, object_visible: impl Fn(u32) -> bool) -> Vec<bool> {
-        self.dynamic_nodes()
-            .map(|n| self.objects_of(n).iter().any(|&o| object_visible(o)))
-            .collect()
+        self.dynamic_nodes().map(|n| self.objects_of(n).iter().any(|&o| object_visible(o))).collect()
     }
 }

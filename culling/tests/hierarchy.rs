@@ -37,10 +37,7 @@ fn check_invariants(h: &ObjectHierarchy, boxes: &[Aabb], tris: &[u64]) {
             seen[o as usize] += 1;
         }
     }
-    assert!(
-        seen.iter().all(|&c| c == 1),
-        "objects not in exactly one leaf"
-    );
+    assert!(seen.iter().all(|&c| c == 1), "objects not in exactly one leaf");
     // Reachability: walking from the root through leaves reaches every leaf exactly once.
     let mut stack = vec![h.root()];
     let mut reached = 0;
@@ -59,13 +56,8 @@ fn check_invariants(h: &ObjectHierarchy, boxes: &[Aabb], tris: &[u64]) {
             let child = h.node(c);
             assert_eq!(child.parent, Some(id));
             assert_eq!(child.depth, node.depth + 1);
-            assert!(
-                node.bounds.contains(&child.bounds),
-                "parent box does not contain child"
-            );
-            assert!(
-                node.objects.start <= child.objects.start && child.objects.end <= node.objects.end
-            );
+            assert!(node.bounds.contains(&child.bounds), "parent box does not contain child");
+            assert!(node.objects.start <= child.objects.start && child.objects.end <= node.objects.end);
             stack.push(c);
         }
         assert_eq!(h.node(a).triangles + h.node(b).triangles, node.triangles);
@@ -88,10 +80,7 @@ fn invariants_hold_on_random_scenes() {
     for (seed, n) in [(1, 1), (2, 2), (3, 17), (4, 500), (5, 3000)] {
         for limit in [0, 300, 5_000] {
             let (boxes, tris, dynamic) = random_boxes(n, seed);
-            let params = HierarchyParams {
-                leaf_triangles: limit,
-                ..Default::default()
-            };
+            let params = HierarchyParams { leaf_triangles: limit, ..Default::default() };
             let h = ObjectHierarchy::build(&boxes, &tris, &dynamic, params);
             check_invariants(&h, &boxes, &tris);
         }
@@ -101,27 +90,13 @@ fn invariants_hold_on_random_scenes() {
 #[test]
 fn virtual_leaves_are_the_highest_nodes_under_the_limit() {
     let (boxes, tris, dynamic) = random_boxes(2000, 9);
-    let params = HierarchyParams {
-        leaf_triangles: 3000,
-        ..Default::default()
-    };
+    let params = HierarchyParams { leaf_triangles: 3000, ..Default::default() };
     let h = ObjectHierarchy::build(&boxes, &tris, &dynamic, params);
-    let plain = ObjectHierarchy::build(
-        &boxes,
-        &tris,
-        &dynamic,
-        HierarchyParams {
-            leaf_triangles: 0,
-            ..params
-        },
-    );
+    let plain = ObjectHierarchy::build(&boxes, &tris, &dynamic, HierarchyParams { leaf_triangles: 0, ..params });
     assert!(h.leaves().count() < plain.leaves().count());
     for leaf in h.leaves() {
         if let Some(p) = h.node(leaf).parent {
-            assert!(
-                h.node(p).triangles > 3000,
-                "a leaf's parent would have qualified"
-            );
+            assert!(h.node(p).triangles > 3000, "a leaf's parent would have qualified");
         }
     }
 }
@@ -141,10 +116,7 @@ fn all_static_all_dynamic_and_empty() {
 #[test]
 fn dynamic_rebuild_keeps_classifications() {
     let (mut boxes, tris, dynamic) = random_boxes(400, 11);
-    let params = HierarchyParams {
-        leaf_triangles: 0,
-        ..Default::default()
-    };
+    let params = HierarchyParams { leaf_triangles: 0, ..Default::default() };
     let mut h = ObjectHierarchy::build(&boxes, &tris, &dynamic, params);
     let static_nodes = h.dynamic_nodes().start;
     let before: Vec<_> = h.nodes[..static_nodes as usize].to_vec();
@@ -159,26 +131,16 @@ fn dynamic_rebuild_keeps_classifications() {
     }
     h.rebuild_dynamic(&boxes);
     check_invariants(&h, &boxes, &tris);
-    assert_eq!(
-        &h.nodes[1..static_nodes as usize],
-        &before[1..],
-        "static branch changed"
-    );
+    assert_eq!(&h.nodes[1..static_nodes as usize], &before[1..], "static branch changed");
     let flags = h.pull_up_visibility(visible);
     assert_eq!(flags.len(), h.dynamic_nodes().len());
     for (node, flag) in h.dynamic_nodes().zip(flags) {
         let expect = h.objects_of(node).iter().any(|&o| visible(o));
         assert_eq!(flag, expect);
         if h.node(node).children.is_none() {
-            assert_eq!(
-                h.objects_of(node).len(),
-                1,
-                "dynamic leaves hold one object"
-            );
+            assert_eq!(h.objects_of(node).len(), 1, "dynamic leaves hold one object");
         }
     }
-    let some_visible = h
-        .dynamic_nodes()
-        .any(|n| h.objects_of(n).iter().any(|&o| visible(o)));
+    let some_visible = h.dynamic_nodes().any(|n| h.objects_of(n).iter().any(|&o| visible(o)));
     assert!(some_visible);
 }

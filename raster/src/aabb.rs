@@ -12,10 +12,7 @@ pub struct Aabb {
 
 impl Aabb {
     /// The empty box: the identity of [`Aabb::union`].
-    pub const EMPTY: Aabb = Aabb {
-        min: Vec3::splat(f32::INFINITY),
-        max: Vec3::splat(f32::NEG_INFINITY),
-    };
+    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
 
     pub fn new(min: Vec3, max: Vec3) -> Self {
         Aabb { min, max }
@@ -23,9 +20,7 @@ impl Aabb {
 
     /// The smallest box holding all `points`.
     pub fn from_points<'a>(points: impl IntoIterator<Item = &'a Vec3>) -> Self {
-        points
-            .into_iter()
-            .fold(Aabb::EMPTY, |b, p| b.union_point(*p))
+        points.into_iter().fold(Aabb::EMPTY, |b, p| b.union_point(*p))
     }
 
     pub fn is_empty(&self) -> bool {
@@ -88,13 +83,7 @@ impl Aabb {
         if self.is_empty() {
             return *self;
         }
-        Aabb::from_points(
-            self.corners()
-                .iter()
-                .map(|c| m.transform_point3(*c))
-                .collect::<Vec<_>>()
-                .iter(),
-        )
+        Aabb::from_points(self.corners().iter().map(|c| m.transform_point3(*c)).collect::<Vec<_>>().iter())
     }
 }
 

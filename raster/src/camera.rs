@@ -20,19 +20,8 @@ pub struct Camera {
 impl Camera {
     pub fn look_at(position: Vec3, target: Vec3, fov_y: f32, near: f32, far: f32) -> Self {
         let forward = (target - position).try_normalize().unwrap_or(Vec3::NEG_Z);
-        let up = if forward.cross(Vec3::Y).length_squared() < 1e-8 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        };
-        Camera {
-            position,
-            forward,
-            up,
-            fov_y,
-            near,
-            far,
-        }
+        let up = if forward.cross(Vec3::Y).length_squared() < 1e-8 { Vec3::Z } else { Vec3::Y };
+        Camera { position, forward, up, fov_y, near, far }
     }
 
     pub fn view(&self) -> Mat4 {
@@ -66,14 +55,7 @@ pub struct Frustum {
 impl Frustum {
     pub fn from_view_projection(m: &Mat4) -> Self {
         let r = [m.row(0), m.row(1), m.row(2), m.row(3)];
-        let raw = [
-            r[3] + r[0],
-            r[3] - r[0],
-            r[3] + r[1],
-            r[3] - r[1],
-            r[2],
-            r[3] - r[2],
-        ];
+        let raw = [r[3] + r[0], r[3] - r[0], r[3] + r[1], r[3] - r[1], r[2], r[3] - r[2]];
         let planes = raw.map(|p| {
             let len = p.truncate().length();
             if len > 0.0 {
@@ -128,49 +110,25 @@ mod tests {
 
     #[test]
     fn box_in_front_is_inside() {
-        assert_eq!(
-            frustum().classify(&cube(Vec3::new(0.0, 0.0, -10.0), 1.0)),
-            Containment::Inside
-        );
+        assert_eq!(frustum().classify(&cube(Vec3::new(0.0, 0.0, -10.0), 1.0)), Containment::Inside);
     }
 
     #[test]
     fn box_behind_or_beyond_far_is_outside() {
         let f = frustum();
-        assert_eq!(
-            f.classify(&cube(Vec3::new(0.0, 0.0, 10.0), 1.0)),
-            Containment::Outside
-        );
-        assert_eq!(
-            f.classify(&cube(Vec3::new(0.0, 0.0, -200.0), 1.0)),
-            Containment::Outside
-        );
+        assert_eq!(f.classify(&cube(Vec3::new(0.0, 0.0, 10.0), 1.0)), Containment::Outside);
+        assert_eq!(f.classify(&cube(Vec3::new(0.0, 0.0, -200.0), 1.0)), Containment::Outside);
         // 90° field of view: x = -z is the side plane; (30, 0, -10) is far to the right.
-        assert_eq!(
-            f.classify(&cube(Vec3::new(30.0, 0.0, -10.0), 1.0)),
-            Containment::Outside
-        );
-        assert_eq!(
-            f.classify(&cube(Vec3::new(0.0, -30.0, -10.0), 1.0)),
-            Containment::Outside
-        );
+        assert_eq!(f.classify(&cube(Vec3::new(30.0, 0.0, -10.0), 1.0)), Containment::Outside);
+        assert_eq!(f.classify(&cube(Vec3::new(0.0, -30.0, -10.0), 1.0)), Containment::Outside);
     }
 
     #[test]
     fn box_on_a_plane_or_around_the_eye_intersects() {
         let f = frustum();
-        assert_eq!(
-            f.classify(&cube(Vec3::new(10.0, 0.0, -10.0), 1.0)),
-            Containment::Intersecting
-        );
-        assert_eq!(
-            f.classify(&cube(Vec3::ZERO, 5.0)),
-            Containment::Intersecting
-        );
-        assert_eq!(
-            f.classify(&cube(Vec3::new(0.0, 0.0, -100.0), 1.0)),
-            Containment::Intersecting
-        );
+        assert_eq!(f.classify(&cube(Vec3::new(10.0, 0.0, -10.0), 1.0)), Containment::Intersecting);
+        assert_eq!(f.classify(&cube(Vec3::ZERO, 5.0)), Containment::Intersecting);
+        assert_eq!(f.classify(&cube(Vec3::new(0.0, 0.0, -100.0), 1.0)), Containment::Intersecting);
     }
 
     #[test]

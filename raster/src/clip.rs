@@ -24,22 +24,12 @@ fn lerp(a: &ClipVertex, b: &ClipVertex, t: f32) -> ClipVertex {
 
 /// The guard band as a multiple of w, for a viewport of `width` × `height`.
 pub fn guard(width: u32, height: u32) -> (f32, f32) {
-    (
-        1.0 + 2.0 * GUARD_PIXELS / width as f32,
-        1.0 + 2.0 * GUARD_PIXELS / height as f32,
-    )
+    (1.0 + 2.0 * GUARD_PIXELS / width as f32, 1.0 + 2.0 * GUARD_PIXELS / height as f32)
 }
 
 /// Signed distances to the planes: near (z ≥ 0), far (z ≤ w), and the guard band.
 fn distances(p: Vec4, g: (f32, f32)) -> [f32; 6] {
-    [
-        p.z,
-        p.w - p.z,
-        g.0 * p.w - p.x,
-        g.0 * p.w + p.x,
-        g.1 * p.w - p.y,
-        g.1 * p.w + p.y,
-    ]
+    [p.z, p.w - p.z, g.0 * p.w - p.x, g.0 * p.w + p.x, g.1 * p.w - p.y, g.1 * p.w + p.y]
 }
 
 /// Clips a triangle; returns a convex polygon (as a fan) of 0 or 3..9 vertices in `out`.
@@ -84,42 +74,19 @@ mod tests {
     use super::*;
 
     fn v(x: f32, y: f32, z: f32, w: f32) -> ClipVertex {
-        ClipVertex {
-            pos: Vec4::new(x, y, z, w),
-            attr: [0.0; 3],
-        }
+        ClipVertex { pos: Vec4::new(x, y, z, w), attr: [0.0; 3] }
     }
 
     #[test]
     fn inside_is_untouched_and_behind_is_dropped() {
         let g = guard(100, 100);
         let mut out = vec![];
-        let t = [
-            v(0.0, 0.0, 0.5, 1.0),
-            v(0.5, 0.0, 0.5, 1.0),
-            v(0.0, 0.5, 0.5, 1.0),
-        ];
+        let t = [v(0.0, 0.0, 0.5, 1.0), v(0.5, 0.0, 0.5, 1.0), v(0.0, 0.5, 0.5, 1.0)];
         clip_triangle(t, g, &mut out);
         assert_eq!(out, t.to_vec());
-        clip_triangle(
-            [
-                v(0.0, 0.0, -1.0, 1.0),
-                v(0.5, 0.0, -1.0, 1.0),
-                v(0.0, 0.5, -1.0, 1.0),
-            ],
-            g,
-            &mut out,
-        );
+        clip_triangle([v(0.0, 0.0, -1.0, 1.0), v(0.5, 0.0, -1.0, 1.0), v(0.0, 0.5, -1.0, 1.0)], g, &mut out);
         assert!(out.is_empty());
-        clip_triangle(
-            [
-                v(f32::NAN, 0.0, 0.5, 1.0),
-                v(0.5, 0.0, 0.5, 1.0),
-                v(0.0, 0.5, 0.5, 1.0),
-            ],
-            g,
-            &mut out,
-        );
+        clip_triangle([v(f32::NAN, 0.0, 0.5, 1.0), v(0.5, 0.0, 0.5, 1.0), v(0.0, 0.5, 0.5, 1.0)], g, &mut out);
         assert!(out.is_empty());
     }
 
@@ -127,15 +94,7 @@ mod tests {
     fn near_crossing_is_clipped_to_the_plane() {
         let g = guard(100, 100);
         let mut out = vec![];
-        clip_triangle(
-            [
-                v(0.0, 0.0, -1.0, 0.5),
-                v(0.5, 0.0, 0.5, 1.0),
-                v(0.0, 0.5, 0.5, 1.0),
-            ],
-            g,
-            &mut out,
-        );
+        clip_triangle([v(0.0, 0.0, -1.0, 0.5), v(0.5, 0.0, 0.5, 1.0), v(0.0, 0.5, 0.5, 1.0)], g, &mut out);
         assert_eq!(out.len(), 4);
         assert!(out.iter().all(|c| c.pos.z >= -1e-6));
     }

@@ -22,14 +22,10 @@ pub fn shade(frame: &Frame, materials: &[Material], ao: &[f32]) -> Vec<[u8; 3]> 
             if frame.ids.get(i).is_none_or(|&id| id == NO_OBJECT) || frame.normal.is_empty() {
                 return SKY;
             }
-            let albedo = materials
-                .get(frame.material[i] as usize)
-                .map_or(Vec3::splat(0.8), |m| m.albedo);
+            let albedo = materials.get(frame.material[i] as usize).map_or(Vec3::splat(0.8), |m| m.albedo);
             let occlusion = ao.get(i).copied().unwrap_or(1.0);
-            let c =
-                albedo * (AMBIENT * occlusion + (1.0 - AMBIENT) * frame.normal[i].dot(l).max(0.0));
-            c.to_array()
-                .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
+            let c = albedo * (AMBIENT * occlusion + (1.0 - AMBIENT) * frame.normal[i].dot(l).max(0.0));
+            c.to_array().map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
         })
         .collect()
 }
@@ -41,44 +37,22 @@ pub fn id_colours(ids: &[u32]) -> Vec<[u8; 3]> {
             if id == NO_OBJECT {
                 return [0, 0, 0];
             }
-            let h = id
-                .wrapping_mul(0x9e37_79b1)
-                .rotate_left(13)
-                .wrapping_mul(0x85eb_ca6b);
-            [
-                (h >> 24) as u8 | 0x20,
-                (h >> 16) as u8 | 0x20,
-                (h >> 8) as u8 | 0x20,
-            ]
+            let h = id.wrapping_mul(0x9e37_79b1).rotate_left(13).wrapping_mul(0x85eb_ca6b);
+            [(h >> 24) as u8 | 0x20, (h >> 16) as u8 | 0x20, (h >> 8) as u8 | 0x20]
         })
         .collect()
 }
 
 /// Writes an RGB8 PNG.
-pub fn write_png(
-    path: &Path,
-    width: u32,
-    height: u32,
-    pixels: &[[u8; 3]],
-) -> std::result::Result<(), String> {
+pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[[u8; 3]]) -> std::result::Result<(), String> {
     let raw: Vec<u8> = pixels.iter().flatten().copied().collect();
-    image::save_buffer(path, &raw, width, height, image::ExtendedColorType::Rgb8)
-        .map_err(|e| e.to_string())
+    image::save_buffer(path, &raw, width, height, image::ExtendedColorType::Rgb8).map_err(|e| e.to_string())
 }
 
 /// Writes a grey PNG of values in [0, 1].
-pub fn write_grey_png(
-    path: &Path,
-    width: u32,
-    height: u32,
-    values: &[f32],
-) -> std::result::Result<(), String> {
-    let raw: Vec<u8> = values
-        .iter()
-        .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
-        .collect();
-    image::save_buffer(path, &raw, width, height, image::ExtendedColorType::L8)
-        .map_err(|e| e.to_string())
+pub fn write_grey_png(path: &Path, width: u32, height: u32, values: &[f32]) -> std::result::Result<(), String> {
+    let raw: Vec<u8> = values.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8).collect();
+    image::save_buffer(path, &raw, width, height, image::ExtendedColorType::L8).map_err(|e| e.to_string())
 }
 
 /// Writes named f32 channels (row-major, `width · height` each) as one EXR layer.
@@ -89,20 +63,15 @@ pub fn write_exr(
     layer: &str,
     channels: Vec<(&str, Vec<f32>)>,
 ) -> std::result::Result<(), String> {
-    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
-        .into_iter()
-        .map(|(n, v)| AnyChannel::new(n, FlatSamples::F32(v)))
-        .collect();
+    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> =
+        channels.into_iter().map(|(n, v)| AnyChannel::new(n, FlatSamples::F32(v))).collect();
     let layer = Layer::new(
         (width as usize, height as usize),
         LayerAttributes::named(layer),
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(list),
     );
-    Image::from_layer(layer)
-        .write()
-        .to_file(path)
-        .map_err(|e| e.to_string())
+    Image::from_layer(layer).write().to_file(path).map_err(|e| e.to_string())
 }
 
 /// An EXR layer read back: width, height and named f32 channels.
@@ -126,44 +95,21 @@ pub fn read_exr(path: &Path) -> std::result::Result<ExrChannels, String> {
 /// `gbuffer.exr` (linear depth, normal, motion, material and object id).
 pub fn write_frame_exr(dir: &Path, frame: &Frame) -> std::result::Result<(), String> {
     let (w, h) = (frame.width, frame.height);
-    write_exr(
-        &dir.join("depth.exr"),
-        w,
-        h,
-        "depth",
-        vec![("Z", frame.depth.clone())],
-    )?;
+    write_exr(&dir.join("depth.exr"), w, h, "depth", vec![("Z", frame.depth.clone())])?;
     if frame.normal.is_empty() {
         return Ok(());
     }
     let comp = |v: &[Vec3], k: usize| v.iter().map(|x| x[k]).collect::<Vec<f32>>();
     let channels = vec![
-        (
-            "depth.linear",
-            frame
-                .linear_depth
-                .iter()
-                .map(|&d| if d.is_finite() { d } else { f32::MAX })
-                .collect(),
-        ),
+        ("depth.linear", frame.linear_depth.iter().map(|&d| if d.is_finite() { d } else { f32::MAX }).collect()),
         ("normal.X", comp(&frame.normal, 0)),
         ("normal.Y", comp(&frame.normal, 1)),
         ("normal.Z", comp(&frame.normal, 2)),
         ("motion.X", comp(&frame.motion, 0)),
         ("motion.Y", comp(&frame.motion, 1)),
         ("motion.Z", comp(&frame.motion, 2)),
-        (
-            "material",
-            frame.material.iter().map(|&m| m as f32).collect(),
-        ),
-        (
-            "object",
-            frame
-                .ids
-                .iter()
-                .map(|&i| if i == NO_OBJECT { -1.0 } else { i as f32 })
-                .collect(),
-        ),
+        ("material", frame.material.iter().map(|&m| m as f32).collect()),
+        ("object", frame.ids.iter().map(|&i| if i == NO_OBJECT { -1.0 } else { i as f32 }).collect()),
     ];
     write_exr(&dir.join("gbuffer.exr"), w, h, "gbuffer", channels)
 }

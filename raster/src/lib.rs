@@ -8,11 +8,14 @@
 //! - [`span`]: the branch-free row kernels (AVX2 build and scalar twin);
 //! - [`rasterizer`]: binning into tiles, parallel in-order tile execution, hierarchical
 //!   z, depth / id / G-buffer draws and exact occlusion-query counts;
-//! - [`images`]: PNG and EXR output.
+//! - [`images`]: PNG and EXR output;
+//! - [`device`]: the device interface and the simulated device (virtual CPU and GPU
+//!   clocks, query latency, state-change costs).
 
 pub mod aabb;
 pub mod camera;
 pub mod clip;
+pub mod device;
 pub mod images;
 pub mod rasterizer;
 pub mod scene;
@@ -21,7 +24,5 @@ pub mod span;
 
 pub use aabb::Aabb;
 pub use camera::{Camera, Containment, Frustum};
-pub use rasterizer::{
-    Channels, Frame, QueryId, QueryMode, RasterStats, Rasterizer, NO_OBJECT, TILE,
-};
+pub use rasterizer::{Channels, Frame, QueryId, QueryMode, RasterStats, Rasterizer, NO_OBJECT, TILE};
 pub use scene::{Animation, Material, Mesh, Motion, Object, Scene, FPS};

@@ -51,6 +51,19 @@ pub enum QueryMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct QueryId(pub u32);
 
+/// A draw call recorded in the current frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct DrawId(pub u32);
+
+/// What one draw call or query did, known after it has run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Samples covered (rasterized).
+    pub covered: u64,
+    /// Samples that passed the depth test (written, for a draw).
+    pub passed: u64,
+}
+
 /// Counters of one frame (or one flush).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RasterStats {
@@ -96,6 +109,7 @@ struct Query {
     z_min: f32,
     mode: QueryMode,
     result: Option<u64>,
+    counts: Counts,
 }
 
 /// One tile's buffers.
@@ -117,7 +131,9 @@ struct Tile {
     /// Copies of the binned triangles in bin order, so a tile reads its work
     /// sequentially instead of gathering from the frame's triangle arena.
     bin_tris: Vec<ScreenTri>,
-    query_counts: Vec<(u32, u64)>,
+    query_counts: Vec<(u32, Counts)>,
+    /// (draw, counts) for runs of triangles of one draw, in bin order.
+    draw_counts: Vec<(u32, Counts)>,
     stats: RasterStats,
 }
 
@@ -130,12 +146,16 @@ pub struct Rasterizer {
     tiles_x: u32,
     view_proj: Mat4,
     view: Mat4,
-    tris: Vec<ScreenTri>,
+    /// Triangles of query boxes (draws live in the tiles' bins).
+    query_tris: Vec<ScreenTri>,
     shading: Vec<Shading>,
     queries: Vec<Query>,
+    draws: Vec<Counts>,
+    current_draw: u32,
     stats: RasterStats,
     clip_scratch: Vec<ClipVertex>,
     verts: Vec<ClipVertex>,
+    outcodes: Vec<u8>,
 }
 
 /// A finished frame's buffers, row-major from the top-left pixel.
@@ -182,6 +202,7 @@ impl Rasterizer {
                     bin: Vec::new(),
                     bin_tris: Vec::new(),
                     query_counts: Vec::new(),
+                    draw_counts: Vec::new(),
                     stats: RasterStats::default(),
                 }
             })
@@ -194,12 +215,15 @@ impl Rasterizer {
             tiles_x: tx,
             view_proj: Mat4::IDENTITY,
             view: Mat4::IDENTITY,
-            tris: Vec::new(),
+            query_tris: Vec::new(),
             shading: Vec::new(),
             queries: Vec::new(),
+            draws: Vec::new(),
+            current_draw: 0,
             stats: RasterStats::default(),
             clip_scratch: Vec::new(),
             verts: Vec::new(),
+            outcodes: Vec::new(),
         }
     }
 
@@ -228,9 +252,10 @@ impl Rasterizer {
     pub fn begin_frame(&mut self, view: Mat4, projection: Mat4) {
         self.view = view;
         self.view_proj = projection * view;
-        self.tris.clear();
+        self.query_tris.clear();
         self.shading.clear();
         self.queries.clear();
+        self.draws.clear();
         self.stats = RasterStats::default();
         self.tiles.par_iter_mut().for_each(|t| {
             t.depth.fill(1.0);
@@ -244,6 +269,7 @@ impl Rasterizer {
             t.bin.clear();
             t.bin_tris.clear();
             t.query_counts.clear();
+            t.draw_counts.clear();
             t.stats = RasterStats::default();
         });
     }
@@ -258,7 +284,10 @@ impl Rasterizer {
         object: u32,
         material: u32,
         cull_back: bool,
-    ) {
+    ) -> DrawId {
+        let draw = DrawId(self.draws.len() as u32);
+        self.draws.push(Counts::default());
+        self.current_draw = draw.0;
         let mvp = self.view_proj * *model;
         let attrs = self.channels.gbuffer;
         self.verts.clear();
@@ -267,15 +296,20 @@ impl Rasterizer {
                 Some(prev) if attrs => prev.transform_point3(p) - model.transform_point3(p),
                 _ => Vec3::ZERO,
             };
-            ClipVertex {
-                pos: mvp * p.extend(1.0),
-                attr: motion.to_array(),
-            }
+            ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
         }));
         let verts = std::mem::take(&mut self.verts);
+        let mut outcodes = std::mem::take(&mut self.outcodes);
+        outcodes.clear();
+        outcodes.extend(verts.iter().map(|v| outcode(v.pos)));
         for t in &mesh.triangles {
             if t.iter().any(|&i| i as usize >= verts.len()) {
                 self.stats.nan_triangles += 1;
+                continue;
+            }
+            // All three corners beyond one frustum plane: no sample can be covered.
+            if t.iter().fold(0x3f, |acc, &i| acc & outcodes[i as usize]) != 0 {
+                self.stats.triangles += 1;
                 continue;
             }
             let tri = t.map(|i| verts[i as usize]);
@@ -285,16 +319,19 @@ impl Rasterizer {
             } else {
                 Vec3::ZERO
             };
-            let shade = Shading {
-                object,
-                material,
-                normal,
-                planes: AttrPlanes::default(),
-                dynamic: previous_model.is_some(),
-            };
+            let shade =
+                Shading { object, material, normal, planes: AttrPlanes::default(), dynamic: previous_model.is_some() };
             self.push_triangle([tri[0], tri[1], tri[2]], cull_back, Some(shade));
         }
         self.verts = verts;
+        self.outcodes = outcodes;
+        draw
+    }
+
+    /// What a draw call did (flushes if needed).
+    pub fn draw_counts(&mut self, d: DrawId) -> Counts {
+        self.flush();
+        self.draws[d.0 as usize]
     }
 
     /// Records an occlusion query over `boxes` (world space): their front faces are
@@ -302,37 +339,29 @@ impl Rasterizer {
     /// a multi-query counts the samples of all its boxes together.
     pub fn query(&mut self, boxes: &[Aabb], mode: QueryMode) -> QueryId {
         let id = self.queries.len() as u32;
-        let start = self.tris.len() as u32;
+        let start = self.query_tris.len() as u32;
         for b in boxes {
-            let c = b.corners().map(|p| ClipVertex {
-                pos: self.view_proj * p.extend(1.0),
-                attr: [0.0; 3],
-            });
+            let c = b.corners().map(|p| ClipVertex { pos: self.view_proj * p.extend(1.0), attr: [0.0; 3] });
             for q in BOX_QUADS {
                 self.push_query_triangle([c[q[0]], c[q[1]], c[q[2]]]);
                 self.push_query_triangle([c[q[0]], c[q[2]], c[q[3]]]);
             }
         }
-        let tris = start..self.tris.len() as u32;
-        let z_min = self.tris[tris.start as usize..tris.end as usize]
+        let tris = start..self.query_tris.len() as u32;
+        let z_min = self.query_tris[tris.start as usize..tris.end as usize]
             .iter()
             .map(|t| t.z_min)
             .fold(f32::INFINITY, f32::min);
         let mut seen = vec![false; self.tiles.len()];
         for i in tris.clone() {
-            for tile in tiles_of(&self.tris[i as usize], self.tiles_x) {
+            for tile in tiles_of(&self.query_tris[i as usize], self.tiles_x) {
                 if !seen[tile] {
                     seen[tile] = true;
                     self.tiles[tile].bin.push(QUERY_BIT | id);
                 }
             }
         }
-        self.queries.push(Query {
-            tris,
-            z_min,
-            mode,
-            result: None,
-        });
+        self.queries.push(Query { tris, z_min, mode, result: None, counts: Counts::default() });
         QueryId(id)
     }
 
@@ -341,27 +370,33 @@ impl Rasterizer {
         if self.tiles.iter().all(|t| t.bin.is_empty()) {
             return;
         }
-        let (tris, shading, queries) = (&self.tris, &self.shading, &self.queries);
+        let (tris, shading, queries) = (&self.query_tris, &self.shading, &self.queries);
         let gbuffer = self.channels.gbuffer;
         let ids = self.channels.ids || gbuffer;
-        self.tiles
-            .par_iter_mut()
-            .for_each(|t| t.run(tris, shading, queries, ids, gbuffer));
-        let mut counts = vec![0u64; self.queries.len()];
+        self.tiles.par_iter_mut().for_each(|t| t.run(tris, shading, queries, ids, gbuffer));
+        let mut counts = vec![Counts::default(); self.queries.len()];
         for t in &mut self.tiles {
             for &(q, n) in &t.query_counts {
-                counts[q as usize] += n;
+                counts[q as usize].covered += n.covered;
+                counts[q as usize].passed += n.passed;
+            }
+            for &(d, n) in &t.draw_counts {
+                let c = &mut self.draws[d as usize];
+                c.covered += n.covered;
+                c.passed += n.passed;
             }
             t.query_counts.clear();
+            t.draw_counts.clear();
             t.bin.clear();
             t.bin_tris.clear();
             self.stats += std::mem::take(&mut t.stats);
         }
         for (q, n) in self.queries.iter_mut().zip(counts) {
             if q.result.is_none() {
+                q.counts = n;
                 q.result = Some(match q.mode {
-                    QueryMode::Count => n,
-                    QueryMode::Any => (n > 0) as u64,
+                    QueryMode::Count => n.passed,
+                    QueryMode::Any => (n.passed > 0) as u64,
                 });
             }
         }
@@ -373,6 +408,12 @@ impl Rasterizer {
             self.flush();
         }
         self.queries[q.0 as usize].result.unwrap_or(0)
+    }
+
+    /// What a query rasterized and counted (flushes if needed).
+    pub fn query_counts(&mut self, q: QueryId) -> Counts {
+        self.result(q);
+        self.queries[q.0 as usize].counts
     }
 
     /// Whether a query has run (its result is known without flushing).
@@ -434,36 +475,26 @@ impl Rasterizer {
         clip_triangle(tri, g, &mut poly);
         for k in 1..poly.len().saturating_sub(1) {
             let attrs = shade.is_some() && self.channels.gbuffer;
-            match setup(
-                [&poly[0], &poly[k], &poly[k + 1]],
-                self.width,
-                self.height,
-                cull_back,
-                attrs,
-            ) {
-                Ok((mut st, planes)) => {
-                    st.object = shade.map_or(NO_OBJECT, |s| s.object);
-                    let index = self.tris.len() as u32;
-                    self.tris.push(st);
-                    if let Some(mut s) = shade {
-                        s.planes = planes;
-                        self.shading.push(s);
-                    } else {
-                        self.shading.push(Shading {
-                            object: NO_OBJECT,
-                            material: 0,
-                            normal: Vec3::ZERO,
-                            planes,
-                            dynamic: false,
-                        });
-                    }
-                    if shade.is_some() {
+            match setup([&poly[0], &poly[k], &poly[k + 1]], self.width, self.height, cull_back, attrs) {
+                Ok((mut st, planes)) => match shade {
+                    Some(mut s) => {
+                        st.object = s.object;
+                        st.draw = self.current_draw;
+                        // Only the G-buffer path reads per-triangle shading data.
+                        let index = if self.channels.gbuffer {
+                            s.planes = planes;
+                            self.shading.push(s);
+                            self.shading.len() as u32 - 1
+                        } else {
+                            0
+                        };
                         for tile in tiles_of(&st, self.tiles_x) {
                             self.tiles[tile].bin.push(index);
                             self.tiles[tile].bin_tris.push(st);
                         }
                     }
-                }
+                    None => self.query_tris.push(st),
+                },
                 Err(Rejected::BackFacing) => self.stats.culled_triangles += 1,
                 Err(Rejected::Degenerate | Rejected::Offscreen) => {}
             }
@@ -555,6 +586,18 @@ impl Iterator for Rows<'_> {
     }
 }
 
+/// Which frustum planes (of the viewport itself) a clip-space point lies beyond, one bit
+/// each; NaN lies beyond none (the NaN check comes later).
+#[inline(always)]
+fn outcode(p: glam::Vec4) -> u8 {
+    (p.x > p.w) as u8
+        | ((p.x < -p.w) as u8) << 1
+        | ((p.y > p.w) as u8) << 2
+        | ((p.y < -p.w) as u8) << 3
+        | ((p.z < 0.0) as u8) << 4
+        | ((p.z > p.w) as u8) << 5
+}
+
 /// The tiles a triangle's bounding box touches.
 fn tiles_of(t: &ScreenTri, tiles_x: u32) -> impl Iterator<Item = usize> {
     let [x0, y0, x1, y1] = t.bbox;
@@ -565,24 +608,10 @@ fn tiles_of(t: &ScreenTri, tiles_x: u32) -> impl Iterator<Item = usize> {
 
 /// Box faces as corner quads (bit 0 = x, bit 1 = y, bit 2 = z), counter-clockwise from
 /// outside, so back-face culling leaves the faces toward the eye.
-const BOX_QUADS: [[usize; 4]; 6] = [
-    [0, 4, 6, 2],
-    [1, 3, 7, 5],
-    [0, 1, 5, 4],
-    [2, 6, 7, 3],
-    [0, 2, 3, 1],
-    [4, 5, 7, 6],
-];
+const BOX_QUADS: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
 
 impl Tile {
-    fn run(
-        &mut self,
-        tris: &[ScreenTri],
-        shading: &[Shading],
-        queries: &[Query],
-        ids: bool,
-        gbuffer: bool,
-    ) {
+    fn run(&mut self, tris: &[ScreenTri], shading: &[Shading], queries: &[Query], ids: bool, gbuffer: bool) {
         let bin = std::mem::take(&mut self.bin);
         let bin_tris = std::mem::take(&mut self.bin_tris);
         let mut next_tri = bin_tris.iter();
@@ -595,17 +624,19 @@ impl Tile {
                 self.refresh_z_max();
                 if q.z_min >= self.z_max {
                     self.stats.hiz_rejects += 1;
-                    self.query_counts.push((item & !QUERY_BIT, 0));
+                    self.query_counts.push((item & !QUERY_BIT, Counts::default()));
                     continue;
                 }
-                let mut n = 0;
+                let mut n = Counts::default();
                 for i in q.tris.clone() {
-                    n += self.count(&tris[i as usize], q.mode == QueryMode::Any && n == 0);
-                    if q.mode == QueryMode::Any && n > 0 {
+                    let c = self.count(&tris[i as usize], q.mode == QueryMode::Any);
+                    n.covered += c.covered;
+                    n.passed += c.passed;
+                    if q.mode == QueryMode::Any && n.passed > 0 {
                         break;
                     }
                 }
-                self.stats.query_fragments += n;
+                self.stats.query_fragments += n.covered;
                 self.query_counts.push((item & !QUERY_BIT, n));
             } else {
                 let Some(t) = next_tri.next() else { break };
@@ -646,25 +677,34 @@ impl Tile {
         if gbuffer {
             return self.draw_gbuffer(t, &shading[item as usize], [x0, y0, x1, y1]);
         }
-        let mut passed = 0;
+        let (mut covered, mut passed) = (0, 0);
         for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
             let row = ((py - self.y0) * self.w + (xa - self.x0)) as usize;
             let depth = &mut self.depth[row..row + len];
             let c = if ids {
-                depth_span(
-                    &span,
-                    depth,
-                    Some((&mut self.ids[row..row + len], t.object)),
-                )
+                depth_span(&span, depth, Some((&mut self.ids[row..row + len], t.object)))
             } else {
                 depth_span(&span, depth, None)
             };
-            self.stats.fragments += c.covered as u64;
+            covered += c.covered as u64;
             passed += c.passed as u64;
         }
+        self.record(t.draw, covered, passed);
+    }
+
+    /// Adds a triangle's counts to the frame and its draw call.
+    fn record(&mut self, draw: u32, covered: u64, passed: u64) {
+        self.stats.fragments += covered;
         self.stats.written += passed;
         if passed > 0 {
             self.writes_since_refresh += 1;
+        }
+        match self.draw_counts.last_mut() {
+            Some((d, c)) if *d == draw => {
+                c.covered += covered;
+                c.passed += passed;
+            }
+            _ => self.draw_counts.push((draw, Counts { covered, passed })),
         }
     }
 
@@ -672,28 +712,25 @@ impl Tile {
     fn draw_gbuffer(&mut self, t: &ScreenTri, s: &Shading, [x0, y0, x1, y1]: [i32; 4]) {
         let [e0, e1, e2] = t.edges;
         let (s0, s1, s2) = (e0.step_x(), e1.step_x(), e2.step_x());
-        let mut written = false;
+        let (mut covered, mut passed) = (0, 0);
         for py in y0..y1 {
             let (mut w0, mut w1, mut w2) = (e0.at(x0, py), e1.at(x0, py), e2.at(x0, py));
             let row = ((py - self.y0) * self.w) as usize;
             for px in x0..x1 {
                 if (w0 | w1 | w2) >= 0 {
-                    self.stats.fragments += 1;
+                    covered += 1;
                     let z = t.z.at(px, py) as f32;
                     let i = row + (px - self.x0) as usize;
                     if z < self.depth[i] {
                         self.depth[i] = z;
-                        written = true;
-                        self.stats.written += 1;
+                        passed += 1;
                         self.ids[i] = s.object;
                         let inv_w = s.planes.inv_w.at(px, py);
                         self.linear_depth[i] = (1.0 / inv_w) as f32;
                         self.normal[i] = s.normal;
                         self.material[i] = s.material;
                         self.motion[i] = if s.dynamic {
-                            Vec3::from_array(
-                                s.planes.motion_w.map(|p| (p.at(px, py) / inv_w) as f32),
-                            )
+                            Vec3::from_array(s.planes.motion_w.map(|p| (p.at(px, py) / inv_w) as f32))
                         } else {
                             Vec3::ZERO
                         };
@@ -704,22 +741,20 @@ impl Tile {
                 w2 += s2;
             }
         }
-        if written {
-            self.writes_since_refresh += 1;
-        }
+        self.record(t.draw, covered, passed);
     }
 
-    /// Samples of `t` in this tile that pass the depth test; with `any`, stops after
-    /// the first row that has one.
-    fn count(&self, t: &ScreenTri, any: bool) -> u64 {
-        let Some([x0, y0, x1, y1]) = self.span(t) else {
-            return 0;
-        };
-        let mut n = 0;
+    /// Samples of `t` in this tile covered and passing the depth test; with `any`,
+    /// stops after the first row that has a passing one.
+    fn count(&self, t: &ScreenTri, any: bool) -> Counts {
+        let Some([x0, y0, x1, y1]) = self.span(t) else { return Counts::default() };
+        let mut n = Counts::default();
         for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
             let row = ((py - self.y0) * self.w + (xa - self.x0)) as usize;
-            n += count_span(&span, &self.depth[row..row + len]) as u64;
-            if any && n > 0 {
+            let c = count_span(&span, &self.depth[row..row + len]);
+            n.covered += c.covered as u64;
+            n.passed += c.passed as u64;
+            if any && n.passed > 0 {
                 return n;
             }
         }

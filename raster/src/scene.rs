@@ -30,8 +30,7 @@ impl Mesh {
     pub fn append(&mut self, other: &Mesh) {
         let base = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
-        self.triangles
-            .extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
+        self.triangles.extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
     }
 }
 
@@ -47,15 +46,7 @@ pub enum Animation {
     /// axis through `pivot` (its hip or shoulder, in object space at rest) with `period`
     /// and `phase`, while the figure walks a circle of `radius` around `centre` at
     /// `speed` metres per second. At rest the figure stands at `centre + radius·x̂`.
-    Walk {
-        centre: Vec3,
-        radius: f32,
-        speed: f32,
-        pivot: Vec3,
-        swing: f32,
-        period: f32,
-        phase: f32,
-    },
+    Walk { centre: Vec3, radius: f32, speed: f32, pivot: Vec3, swing: f32, period: f32, phase: f32 },
 }
 
 impl Animation {
@@ -71,15 +62,7 @@ impl Animation {
                 let y = height * 0.5 * (1.0 - (TAU * t / period).cos());
                 Mat4::from_translation(Vec3::new(0.0, y, 0.0))
             }
-            Animation::Walk {
-                centre,
-                radius,
-                speed,
-                pivot,
-                swing,
-                period,
-                phase,
-            } => {
+            Animation::Walk { centre, radius, speed, pivot, swing, period, phase } => {
                 let start = centre + Vec3::new(radius, 0.0, 0.0);
                 let angle = speed * t / radius.max(1e-3);
                 // Walk counter-clockwise seen from above, facing along the tangent.
@@ -125,13 +108,7 @@ pub struct Object {
 impl Object {
     pub fn new(name: impl Into<String>, mesh: Mesh, material: u32, motion: Motion) -> Self {
         let local_bounds = mesh.bounds();
-        Object {
-            name: name.into(),
-            mesh,
-            material,
-            motion,
-            local_bounds,
-        }
+        Object { name: name.into(), mesh, material, motion, local_bounds }
     }
 
     pub fn is_dynamic(&self) -> bool {
@@ -175,9 +152,7 @@ impl Scene {
 
     /// World bounds of all objects at `frame`.
     pub fn bounds(&self, frame: u32) -> Aabb {
-        self.objects
-            .iter()
-            .fold(Aabb::EMPTY, |b, o| b.union(&o.bounds(frame)))
+        self.objects.iter().fold(Aabb::EMPTY, |b, o| b.union(&o.bounds(frame)))
     }
 
     /// A stable 64-bit FNV-1a hash of the geometry, materials and motions: equal scenes
@@ -240,19 +215,13 @@ mod tests {
     use super::*;
 
     fn tri() -> Mesh {
-        Mesh {
-            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
-            triangles: vec![[0, 1, 2]],
-        }
+        Mesh { positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y], triangles: vec![[0, 1, 2]] }
     }
 
     #[test]
     fn hash_changes_with_geometry() {
-        let mut s = Scene {
-            name: "t".into(),
-            objects: vec![Object::new("a", tri(), 0, Motion::Static)],
-            materials: vec![],
-        };
+        let mut s =
+            Scene { name: "t".into(), objects: vec![Object::new("a", tri(), 0, Motion::Static)], materials: vec![] };
         let h = s.geometry_hash();
         assert_eq!(h, s.clone().geometry_hash());
         s.objects[0].mesh.positions[1].x = 1.5;
@@ -261,11 +230,7 @@ mod tests {
 
     #[test]
     fn animations_start_at_rest_and_move() {
-        let spin = Animation::Spin {
-            pivot: Vec3::new(1.0, 0.0, 0.0),
-            axis: Vec3::Y,
-            rate: 1.0,
-        };
+        let spin = Animation::Spin { pivot: Vec3::new(1.0, 0.0, 0.0), axis: Vec3::Y, rate: 1.0 };
         let walk = Animation::Walk {
             centre: Vec3::ZERO,
             radius: 3.0,
@@ -275,18 +240,13 @@ mod tests {
             period: 1.0,
             phase: 0.0,
         };
-        let lift = Animation::Lift {
-            height: 2.0,
-            period: 4.0,
-        };
+        let lift = Animation::Lift { height: 2.0, period: 4.0 };
         for a in [spin, walk, lift] {
             assert!(a.transform(0.0).abs_diff_eq(Mat4::IDENTITY, 1e-5), "{a:?}");
             assert!(!a.transform(0.5).abs_diff_eq(Mat4::IDENTITY, 1e-3), "{a:?}");
         }
         // The spin pivot stays fixed.
-        let p = spin
-            .transform(2.0)
-            .transform_point3(Vec3::new(1.0, 0.0, 0.0));
+        let p = spin.transform(2.0).transform_point3(Vec3::new(1.0, 0.0, 0.0));
         assert!(p.abs_diff_eq(Vec3::new(1.0, 0.0, 0.0), 1e-5));
         // Lifted by the full height at half a period.
         let y = lift.transform(2.0).transform_point3(Vec3::ZERO).y;
@@ -295,15 +255,7 @@ mod tests {
 
     #[test]
     fn dynamic_bounds_follow_transform() {
-        let o = Object::new(
-            "a",
-            tri(),
-            0,
-            Motion::Dynamic(Animation::Lift {
-                height: 2.0,
-                period: 2.0,
-            }),
-        );
+        let o = Object::new("a", tri(), 0, Motion::Dynamic(Animation::Lift { height: 2.0, period: 2.0 }));
         assert_eq!(o.bounds(0), o.local_bounds);
         let b = o.bounds(30);
         assert!((b.min.y - 2.0).abs() < 1e-5);

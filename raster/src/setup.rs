@@ -40,11 +40,7 @@ impl Plane {
         let det = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
         let a = ((v[1] - v[0]) * (y[2] - y[0]) - (v[2] - v[0]) * (y[1] - y[0])) / det;
         let b = ((x[1] - x[0]) * (v[2] - v[0]) - (x[2] - x[0]) * (v[1] - v[0])) / det;
-        Plane {
-            a,
-            b,
-            c: v[0] - a * x[0] - b * y[0],
-        }
+        Plane { a, b, c: v[0] - a * x[0] - b * y[0] }
     }
 }
 
@@ -81,6 +77,8 @@ pub struct ScreenTri {
     pub z_min: f32,
     /// The drawing object's id (what the id buffer receives).
     pub object: u32,
+    /// The draw call it came from, for per-draw counters.
+    pub draw: u32,
 }
 
 /// Perspective-correct attribute planes of a triangle, for G-buffers: `1/w` and the
@@ -89,6 +87,17 @@ pub struct ScreenTri {
 pub struct AttrPlanes {
     pub inv_w: Plane,
     pub motion_w: [Plane; 3],
+}
+
+/// Rounds half away from zero, like `f64::round`, without a library call (the clip
+/// guard band keeps |v| far below the range of i64).
+#[inline(always)]
+fn round(v: f64) -> i64 {
+    if v >= 0.0 {
+        (v + 0.5) as i64
+    } else {
+        (v - 0.5) as i64
+    }
 }
 
 /// Why a triangle produced nothing.
@@ -117,8 +126,8 @@ pub fn setup(
         let inv = 1.0 / p.w as f64;
         let sx = (p.x as f64 * inv * 0.5 + 0.5) * w;
         let sy = (0.5 - p.y as f64 * inv * 0.5) * h;
-        fx[i] = (sx * ONE as f64).round() as i64;
-        fy[i] = (sy * ONE as f64).round() as i64;
+        fx[i] = round(sx * ONE as f64);
+        fy[i] = round(sy * ONE as f64);
         z[i] = (p.z as f64 * inv).clamp(0.0, 1.0);
     }
     // Twice the signed area in y-down screen space; counter-clockwise in NDC is negative.
@@ -143,25 +152,16 @@ pub fn setup(
     let min_y = (y[0].min(y[1]).min(y[2]) - HALF + ONE - 1) >> SUBPIXEL_BITS;
     let max_x = ((x[0].max(x[1]).max(x[2]) - HALF) >> SUBPIXEL_BITS) + 1;
     let max_y = ((y[0].max(y[1]).max(y[2]) - HALF) >> SUBPIXEL_BITS) + 1;
-    let bbox = [
-        min_x.max(0) as i32,
-        min_y.max(0) as i32,
-        max_x.min(width as i64) as i32,
-        max_y.min(height as i64) as i32,
-    ];
+    let bbox =
+        [min_x.max(0) as i32, min_y.max(0) as i32, max_x.min(width as i64) as i32, max_y.min(height as i64) as i32];
     if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
         return Err(Rejected::Offscreen);
     }
     let px = fx.map(|v| v as f64 / ONE as f64);
     let py = fy.map(|v| v as f64 / ONE as f64);
     let z_plane = Plane::through(px, py, z);
-    let tri = ScreenTri {
-        edges,
-        bbox,
-        z: z_plane,
-        z_min: z[0].min(z[1]).min(z[2]) as f32,
-        object: u32::MAX,
-    };
+    let tri =
+        ScreenTri { edges, bbox, z: z_plane, z_min: z[0].min(z[1]).min(z[2]) as f32, object: u32::MAX, draw: u32::MAX };
     let planes = if attrs {
         let inv_w = [0, 1, 2].map(|i| 1.0 / v[i].pos.w as f64);
         AttrPlanes {

@@ -48,8 +48,8 @@ fn depth_body<const IDS: bool>(s: &Span, depth: &mut [f32], ids: &mut [u32], id:
 }
 
 #[inline(always)]
-fn count_body(s: &Span, depth: &[f32]) -> u32 {
-    let mut passed = 0u32;
+fn count_body(s: &Span, depth: &[f32]) -> SpanCount {
+    let (mut covered, mut passed) = (0u32, 0u32);
     let [mut e0, mut e1, mut e2] = s.edges;
     let [d0, d1, d2] = s.steps;
     let mut x = s.x;
@@ -57,9 +57,10 @@ fn count_body(s: &Span, depth: &[f32]) -> u32 {
         let inside = (e0 | e1 | e2) >= 0;
         let z = (s.z_slope * x + s.z_row) as f32;
         (e0, e1, e2, x) = (e0 + d0, e1 + d1, e2 + d2, x + 1.0);
+        covered += inside as u32;
         passed += (inside & (z < old)) as u32;
     }
-    passed
+    SpanCount { covered, passed }
 }
 
 /// The scalar twin of [`depth_span`].
@@ -71,7 +72,7 @@ pub fn depth_span_scalar(s: &Span, depth: &mut [f32], ids: Option<(&mut [u32], u
 }
 
 /// The scalar twin of [`count_span`].
-pub fn count_span_scalar(s: &Span, depth: &[f32]) -> u32 {
+pub fn count_span_scalar(s: &Span, depth: &[f32]) -> SpanCount {
     count_body(s, depth)
 }
 
@@ -119,50 +120,26 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn setup(
-        s: &Span,
-    ) -> (
-        [__m256i; 3],
-        [__m256i; 3],
-        __m256d,
-        __m256d,
-        __m256d,
-        __m256d,
-    ) {
+    unsafe fn setup(s: &Span) -> ([__m256i; 3], [__m256i; 3], __m256d, __m256d, __m256d, __m256d) {
         let e = std::array::from_fn(|k| {
             let (e, d) = (s.edges[k], s.steps[k]);
             _mm256_set_epi64x(e + 3 * d, e + 2 * d, e + d, e)
         });
         let d = std::array::from_fn(|k| _mm256_set1_epi64x(4 * s.steps[k]));
         let x = _mm256_set_pd(s.x + 3.0, s.x + 2.0, s.x + 1.0, s.x);
-        (
-            e,
-            d,
-            x,
-            _mm256_set1_pd(4.0),
-            _mm256_set1_pd(s.z_slope),
-            _mm256_set1_pd(s.z_row),
-        )
+        (e, d, x, _mm256_set1_pd(4.0), _mm256_set1_pd(s.z_slope), _mm256_set1_pd(s.z_row))
     }
 
     /// The tail of a span after its last full group of four, done by the scalar body.
     fn tail(s: &Span, done: usize) -> Span {
         let k = done as i64;
-        Span {
-            edges: std::array::from_fn(|i| s.edges[i] + k * s.steps[i]),
-            x: s.x + done as f64,
-            ..*s
-        }
+        Span { edges: std::array::from_fn(|i| s.edges[i] + k * s.steps[i]), x: s.x + done as f64, ..*s }
     }
 
     /// # Safety
     /// The CPU must support AVX2 (checked by the caller).
     #[target_feature(enable = "avx2")]
-    pub unsafe fn depth_span(
-        s: &Span,
-        depth: &mut [f32],
-        mut ids: Option<(&mut [u32], u32)>,
-    ) -> SpanCount {
+    pub unsafe fn depth_span(s: &Span, depth: &mut [f32], mut ids: Option<(&mut [u32], u32)>) -> SpanCount {
         let (mut e, d, mut x, dx, slope, row) = setup(s);
         let groups = depth.len() / 4;
         let mut c = SpanCount::default();
@@ -190,33 +167,30 @@ mod avx2 {
         }
         let done = 4 * groups;
         let rest = match ids {
-            Some((ids, id)) => {
-                depth_body::<true>(&tail(s, done), &mut depth[done..], &mut ids[done..], id)
-            }
+            Some((ids, id)) => depth_body::<true>(&tail(s, done), &mut depth[done..], &mut ids[done..], id),
             None => depth_body::<false>(&tail(s, done), &mut depth[done..], &mut [], 0),
         };
-        SpanCount {
-            covered: c.covered + rest.covered,
-            passed: c.passed + rest.passed,
-        }
+        SpanCount { covered: c.covered + rest.covered, passed: c.passed + rest.passed }
     }
 
     /// # Safety
     /// The CPU must support AVX2 (checked by the caller).
     #[target_feature(enable = "avx2")]
-    pub unsafe fn count_span(s: &Span, depth: &[f32]) -> u32 {
+    pub unsafe fn count_span(s: &Span, depth: &[f32]) -> SpanCount {
         let (mut e, d, mut x, dx, slope, row) = setup(s);
         let groups = depth.len() / 4;
-        let mut n = 0;
+        let mut c = SpanCount::default();
         for g in 0..groups {
             let (covered, z) = step(&mut e, &d, &mut x, dx, slope, row);
             if covered != 0 {
                 let old = _mm_loadu_ps(depth.as_ptr().add(4 * g));
-                n += (covered & _mm_movemask_ps(_mm_cmplt_ps(z, old))).count_ones();
+                c.covered += covered.count_ones();
+                c.passed += (covered & _mm_movemask_ps(_mm_cmplt_ps(z, old))).count_ones();
             }
         }
         let done = 4 * groups;
-        n + count_body(&tail(s, done), &depth[done..])
+        let rest = count_body(&tail(s, done), &depth[done..]);
+        SpanCount { covered: c.covered + rest.covered, passed: c.passed + rest.passed }
     }
 }
 
@@ -232,9 +206,9 @@ pub fn depth_span(s: &Span, depth: &mut [f32], ids: Option<(&mut [u32], u32)>) -
     depth_span_scalar(s, depth, ids)
 }
 
-/// Counts the span's samples that pass the depth test, writing nothing.
+/// Counts the span's covered samples and those that pass the depth test, writing nothing.
 #[inline]
-pub fn count_span(s: &Span, depth: &[f32]) -> u32 {
+pub fn count_span(s: &Span, depth: &[f32]) -> SpanCount {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present, checked just above.
@@ -251,24 +225,14 @@ mod tests {
     fn vector_kernels_match_their_scalar_twins() {
         let mut seed = 1u64;
         let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 33) as i64
         };
         for case in 0..500 {
             let len = (next() % 70) as usize;
             let s = Span {
-                edges: [
-                    next() % 20000 - 10000,
-                    next() % 20000 - 10000,
-                    next() % 20000 - 10000,
-                ],
-                steps: [
-                    next() % 2000 - 1000,
-                    next() % 2000 - 1000,
-                    next() % 2000 - 1000,
-                ],
+                edges: [next() % 20000 - 10000, next() % 20000 - 10000, next() % 20000 - 10000],
+                steps: [next() % 2000 - 1000, next() % 2000 - 1000, next() % 2000 - 1000],
                 x: (next() % 500) as f64 + 0.5,
                 z_slope: (next() % 1000 - 500) as f64 * 1e-5,
                 z_row: (next() % 1000) as f64 * 1e-3,
@@ -279,12 +243,8 @@ mod tests {
             let ra = depth_span(&s, &mut a, Some((&mut ia, 3)));
             let rb = depth_span_scalar(&s, &mut b, Some((&mut ib, 3)));
             assert_eq!((ra, &a, &ia), (rb, &b, &ib), "case {case}");
-            assert_eq!(
-                count_span(&s, &base),
-                count_span_scalar(&s, &base),
-                "case {case}"
-            );
-            assert_eq!(count_span(&s, &base), ra.passed, "case {case}");
+            assert_eq!(count_span(&s, &base), count_span_scalar(&s, &base), "case {case}");
+            assert_eq!(count_span(&s, &base), ra, "case {case}");
         }
     }
 }

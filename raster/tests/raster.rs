@@ -9,10 +9,7 @@ use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
 struct Rng(u64);
 impl Rng {
     fn f(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (self.0 >> 40) as f32 / (1u64 << 24) as f32
     }
 }
@@ -48,23 +45,12 @@ fn a_mesh_tiling_the_screen_covers_every_pixel_exactly_once() {
     let mut rng = Rng(5);
     for (w, h, n) in [(320, 240, 17), (257, 131, 40), (64, 64, 3)] {
         let mesh = screen_grid(n, 0.8, &mut rng);
-        let mut r = Rasterizer::new(
-            w,
-            h,
-            Channels {
-                ids: true,
-                gbuffer: false,
-            },
-        );
+        let mut r = Rasterizer::new(w, h, Channels { ids: true, gbuffer: false });
         r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
         r.draw(&mesh, &Mat4::IDENTITY, None, 1, 0, false);
         let f = r.frame();
         let s = r.stats();
-        assert_eq!(
-            s.fragments,
-            (w * h) as u64,
-            "{w}x{h}: samples covered twice or missed"
-        );
+        assert_eq!(s.fragments, (w * h) as u64, "{w}x{h}: samples covered twice or missed");
         assert!(f.ids.iter().all(|&i| i == 1), "{w}x{h}: a hole");
     }
 }
@@ -109,42 +95,14 @@ fn subdivided_box(lo: Vec3, hi: Vec3, n: u32) -> Mesh {
 #[test]
 fn camera_inside_a_closed_box_sees_no_background() {
     let mesh = subdivided_box(Vec3::splat(-3.0), Vec3::splat(3.0), 7);
-    for (k, dir) in [
-        Vec3::NEG_Z,
-        Vec3::new(1.0, 0.3, -0.2),
-        Vec3::new(-0.4, -0.9, 0.1),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let cam = Camera::look_at(
-            Vec3::new(0.3, -0.2, 0.1),
-            Vec3::new(0.3, -0.2, 0.1) + dir,
-            1.2,
-            0.05,
-            50.0,
-        );
-        let mut r = Rasterizer::new(
-            200,
-            150,
-            Channels {
-                ids: true,
-                gbuffer: false,
-            },
-        );
+    for (k, dir) in [Vec3::NEG_Z, Vec3::new(1.0, 0.3, -0.2), Vec3::new(-0.4, -0.9, 0.1)].into_iter().enumerate() {
+        let cam = Camera::look_at(Vec3::new(0.3, -0.2, 0.1), Vec3::new(0.3, -0.2, 0.1) + dir, 1.2, 0.05, 50.0);
+        let mut r = Rasterizer::new(200, 150, Channels { ids: true, gbuffer: false });
         r.begin_frame(cam.view(), cam.projection(200.0 / 150.0));
         r.draw(&mesh, &Mat4::IDENTITY, None, 3, 0, false);
         let f = r.frame();
-        assert!(
-            f.ids.iter().all(|&i| i == 3),
-            "view {k}: background visible through a closed mesh"
-        );
-        assert!(
-            f.depth
-                .iter()
-                .all(|d| d.is_finite() && (0.0..=1.0).contains(d)),
-            "view {k}"
-        );
+        assert!(f.ids.iter().all(|&i| i == 3), "view {k}: background visible through a closed mesh");
+        assert!(f.depth.iter().all(|d| d.is_finite() && (0.0..=1.0).contains(d)), "view {k}");
     }
 }
 
@@ -183,14 +141,7 @@ fn depth_matches_the_analytic_plane() {
         ],
         triangles: vec![[0, 1, 2], [0, 2, 3]],
     };
-    let mut r = Rasterizer::new(
-        w,
-        h,
-        Channels {
-            ids: false,
-            gbuffer: true,
-        },
-    );
+    let mut r = Rasterizer::new(w, h, Channels { ids: false, gbuffer: true });
     r.begin_frame(cam.view(), proj);
     r.draw(&quad, &Mat4::IDENTITY, None, 0, 0, false);
     let f = r.frame();
@@ -198,11 +149,8 @@ fn depth_matches_the_analytic_plane() {
     let mut checked = 0;
     for py in (3..h).step_by(17) {
         for px in (5..w).step_by(23) {
-            let ndc = Vec3::new(
-                (px as f32 + 0.5) / w as f32 * 2.0 - 1.0,
-                1.0 - (py as f32 + 0.5) / h as f32 * 2.0,
-                0.0,
-            );
+            let ndc =
+                Vec3::new((px as f32 + 0.5) / w as f32 * 2.0 - 1.0, 1.0 - (py as f32 + 0.5) / h as f32 * 2.0, 0.0);
             let far = inv * Vec4::new(ndc.x, ndc.y, 1.0, 1.0);
             let dir = (far.truncate() / far.w).normalize();
             let t = n.dot(p0) / n.dot(dir);
@@ -210,16 +158,9 @@ fn depth_matches_the_analytic_plane() {
             let clip = proj * hit.extend(1.0);
             let expect = clip.z / clip.w;
             let got = f.depth[(py * w + px) as usize];
-            assert!(
-                ((got - expect) / expect).abs() < 1e-6,
-                "pixel {px},{py}: {got} vs {expect}"
-            );
+            assert!(((got - expect) / expect).abs() < 1e-6, "pixel {px},{py}: {got} vs {expect}");
             let linear = f.linear_depth[(py * w + px) as usize];
-            assert!(
-                ((linear + hit.z) / hit.z).abs() < 1e-5,
-                "linear depth {linear} vs {}",
-                -hit.z
-            );
+            assert!(((linear + hit.z) / hit.z).abs() < 1e-5, "linear depth {linear} vs {}", -hit.z);
             checked += 1;
         }
     }
@@ -236,72 +177,24 @@ fn degenerate_huge_behind_and_nan_triangles_do_not_break_anything() {
         mesh.triangles.push([b, b + 1, b + 2]);
     };
     add([Vec3::new(0.0, 0.0, -5.0); 3]);
-    add([
-        Vec3::new(-1.0, 0.0, -5.0),
-        Vec3::new(1.0, 0.0, -5.0),
-        Vec3::new(3.0, 0.0, -5.0),
-    ]);
-    add([
-        Vec3::new(-1.0, 0.0, -5.0),
-        Vec3::new(1.0, 1e-6, -5.0),
-        Vec3::new(3.0, 0.0, -5.0),
-    ]);
-    add([
-        Vec3::new(-1e30, -1e30, -5.0),
-        Vec3::new(1e30, -1e30, -5.0),
-        Vec3::new(0.0, 1e30, -5.0),
-    ]);
-    add([
-        Vec3::new(-1e6, -1e6, -50.0),
-        Vec3::new(1e6, -1e6, -50.0),
-        Vec3::new(0.0, 1e6, -50.0),
-    ]);
-    add([
-        Vec3::new(0.0, 0.0, 5.0),
-        Vec3::new(1.0, 0.0, 5.0),
-        Vec3::new(0.0, 1.0, 5.0),
-    ]);
-    add([
-        Vec3::new(-1.0, -1.0, 3.0),
-        Vec3::new(1.0, -1.0, -3.0),
-        Vec3::new(0.0, 1.0, -3.0),
-    ]);
-    add([
-        Vec3::new(f32::NAN, 0.0, -5.0),
-        Vec3::new(1.0, 0.0, -5.0),
-        Vec3::new(0.0, 1.0, -5.0),
-    ]);
-    add([
-        Vec3::new(f32::INFINITY, 0.0, -5.0),
-        Vec3::new(1.0, 0.0, -5.0),
-        Vec3::new(0.0, 1.0, -5.0),
-    ]);
+    add([Vec3::new(-1.0, 0.0, -5.0), Vec3::new(1.0, 0.0, -5.0), Vec3::new(3.0, 0.0, -5.0)]);
+    add([Vec3::new(-1.0, 0.0, -5.0), Vec3::new(1.0, 1e-6, -5.0), Vec3::new(3.0, 0.0, -5.0)]);
+    add([Vec3::new(-1e30, -1e30, -5.0), Vec3::new(1e30, -1e30, -5.0), Vec3::new(0.0, 1e30, -5.0)]);
+    add([Vec3::new(-1e6, -1e6, -50.0), Vec3::new(1e6, -1e6, -50.0), Vec3::new(0.0, 1e6, -50.0)]);
+    add([Vec3::new(0.0, 0.0, 5.0), Vec3::new(1.0, 0.0, 5.0), Vec3::new(0.0, 1.0, 5.0)]);
+    add([Vec3::new(-1.0, -1.0, 3.0), Vec3::new(1.0, -1.0, -3.0), Vec3::new(0.0, 1.0, -3.0)]);
+    add([Vec3::new(f32::NAN, 0.0, -5.0), Vec3::new(1.0, 0.0, -5.0), Vec3::new(0.0, 1.0, -5.0)]);
+    add([Vec3::new(f32::INFINITY, 0.0, -5.0), Vec3::new(1.0, 0.0, -5.0), Vec3::new(0.0, 1.0, -5.0)]);
     mesh.triangles.push([0, 1, 999]);
-    let mut r = Rasterizer::new(
-        160,
-        120,
-        Channels {
-            ids: true,
-            gbuffer: true,
-        },
-    );
+    let mut r = Rasterizer::new(160, 120, Channels { ids: true, gbuffer: true });
     r.begin_frame(cam.view(), cam.projection(160.0 / 120.0));
     r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
     let f = r.frame();
     let s = r.stats();
-    assert_eq!(
-        s.nan_triangles, 3,
-        "NaN, infinite and out-of-range triangles are skipped and counted"
-    );
-    assert!(f
-        .depth
-        .iter()
-        .all(|d| d.is_finite() && (0.0..=1.0).contains(d)));
+    assert_eq!(s.nan_triangles, 3, "NaN, infinite and out-of-range triangles are skipped and counted");
+    assert!(f.depth.iter().all(|d| d.is_finite() && (0.0..=1.0).contains(d)));
     assert!(f.linear_depth.iter().all(|d| !d.is_nan()));
-    assert!(
-        f.depth.iter().any(|&d| d < 1.0),
-        "the huge triangles should cover the screen"
-    );
+    assert!(f.depth.iter().any(|&d| d < 1.0), "the huge triangles should cover the screen");
 }
 
 /// The reference: every triangle of the stream set up like the rasterizer does, then
@@ -316,28 +209,16 @@ struct Reference {
 impl Reference {
     fn each_sample(&self, v: [Vec4; 3], cull: bool, mut f: impl FnMut(usize, f32)) {
         let mut poly = vec![];
-        let tri = v.map(|pos| ClipVertex {
-            pos,
-            attr: [0.0; 3],
-        });
+        let tri = v.map(|pos| ClipVertex { pos, attr: [0.0; 3] });
         clip_triangle(tri, guard(self.w, self.h), &mut poly);
         for k in 1..poly.len().saturating_sub(1) {
-            let Ok((t, _)) = setup(
-                [&poly[0], &poly[k], &poly[k + 1]],
-                self.w,
-                self.h,
-                cull,
-                false,
-            ) else {
+            let Ok((t, _)) = setup([&poly[0], &poly[k], &poly[k + 1]], self.w, self.h, cull, false) else {
                 continue;
             };
             for py in 0..self.h as i32 {
                 for px in 0..self.w as i32 {
                     if t.edges.iter().all(|e| e.at(px, py) >= 0) {
-                        f(
-                            (py as u32 * self.w + px as u32) as usize,
-                            t.z.at(px, py) as f32,
-                        );
+                        f((py as u32 * self.w + px as u32) as usize, t.z.at(px, py) as f32);
                     }
                 }
             }
@@ -354,14 +235,8 @@ impl Reference {
         self.depth = depth;
     }
     fn query(&self, boxes: &[Aabb]) -> u64 {
-        const QUADS: [[usize; 4]; 6] = [
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-        ];
+        const QUADS: [[usize; 4]; 6] =
+            [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
         let mut n = 0;
         for b in boxes {
             let c = b.corners().map(|p| self.vp * p.extend(1.0));
@@ -380,36 +255,19 @@ fn random_stream(seed: u64, threads: usize) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
     let cam = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0);
     let vp = cam.view_projection(w as f32 / h as f32);
     let mut rng = Rng(seed);
-    let mut reference = Reference {
-        w,
-        h,
-        depth: vec![1.0; (w * h) as usize],
-        vp,
-    };
+    let mut reference = Reference { w, h, depth: vec![1.0; (w * h) as usize], vp };
     let mut r = Rasterizer::new(w, h, Channels::default());
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let (mut got, mut expect) = (vec![], vec![]);
     pool.install(|| {
         r.begin_frame(cam.view(), cam.projection(w as f32 / h as f32));
         let mut pending = vec![];
         for step in 0..160 {
-            let p = |rng: &mut Rng| {
-                Vec3::new(
-                    rng.f() * 12.0 - 6.0,
-                    rng.f() * 8.0 - 3.0,
-                    rng.f() * 14.0 - 10.0,
-                )
-            };
+            let p = |rng: &mut Rng| Vec3::new(rng.f() * 12.0 - 6.0, rng.f() * 8.0 - 3.0, rng.f() * 14.0 - 10.0);
             if rng.f() < 0.7 {
                 let a = p(&mut rng);
                 let tri = [a, a + (p(&mut rng) - a) * 1.2, a + (p(&mut rng) - a) * 1.2];
-                let mesh = Mesh {
-                    positions: tri.to_vec(),
-                    triangles: vec![[0, 1, 2]],
-                };
+                let mesh = Mesh { positions: tri.to_vec(), triangles: vec![[0, 1, 2]] };
                 r.draw(&mesh, &Mat4::IDENTITY, None, step, 0, false);
                 reference.draw(tri);
             } else {
@@ -431,10 +289,7 @@ fn random_stream(seed: u64, threads: usize) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
         got.extend(pending.drain(..).map(|q| r.result(q)));
     });
     let f = r.frame();
-    assert_eq!(
-        f.depth, reference.depth,
-        "final depth differs from the reference"
-    );
+    assert_eq!(f.depth, reference.depth, "final depth differs from the reference");
     (got, expect, f.depth)
 }
 
@@ -447,11 +302,7 @@ fn query_counts_equal_the_simple_reference_on_random_streams() {
         all.extend(expect);
     }
     let hidden = all.iter().filter(|&&n| n == 0).count();
-    assert!(
-        hidden > 5 && hidden + 5 < all.len(),
-        "streams do not exercise both outcomes: {hidden} of {}",
-        all.len()
-    );
+    assert!(hidden > 5 && hidden + 5 < all.len(), "streams do not exercise both outcomes: {hidden} of {}", all.len());
 }
 
 #[test]
@@ -491,8 +342,5 @@ fn any_mode_agrees_with_count_mode() {
     assert!(res[2] > 100);
     assert_eq!(res[3], 1);
     assert_eq!(res[4], res[2], "a multi-query counts its boxes together");
-    assert!(
-        r.stats().hiz_rejects > 0,
-        "the hidden box should be rejected by hierarchical z"
-    );
+    assert!(r.stats().hiz_rejects > 0, "the hidden box should be rejected by hierarchical z");
 }

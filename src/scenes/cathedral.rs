@@ -25,11 +25,7 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
     let bronze = b.material("bronze", [0.7, 0.5, 0.25], 2.0);
     let cloth = b.material("cloth", [0.6, 0.2, 0.2], 1.0);
     let half = NAVE * 0.5 + AISLE;
-    b.add(
-        "floor".into(),
-        cuboid(Vec3::new(-half, -0.3, 0.0), Vec3::new(half, 0.0, LENGTH)),
-        floor,
-    );
+    b.add("floor".into(), cuboid(Vec3::new(-half, -0.3, 0.0), Vec3::new(half, 0.0, LENGTH)), floor);
     // At large scale the floor is a mosaic of 5 cm tesserae, one object per square metre.
     if scale == Scale::Large {
         let n = 20;
@@ -38,59 +34,30 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
             for pz in 0..LENGTH as u32 {
                 let mut m = Mesh::default();
                 for i in 0..n * n {
-                    let lo = Vec3::new(
-                        -half + px as f32 + (i % n) as f32 * t,
-                        0.0,
-                        pz as f32 + (i / n) as f32 * t,
-                    );
-                    m.append(&cuboid(
-                        lo + Vec3::new(0.004, 0.0, 0.004),
-                        lo + Vec3::new(t - 0.004, 0.01, t - 0.004),
-                    ));
+                    let lo = Vec3::new(-half + px as f32 + (i % n) as f32 * t, 0.0, pz as f32 + (i / n) as f32 * t);
+                    m.append(&cuboid(lo + Vec3::new(0.004, 0.0, 0.004), lo + Vec3::new(t - 0.004, 0.01, t - 0.004)));
                 }
                 b.add(format!("mosaic_{px}_{pz}"), m, floor);
             }
         }
     }
     for (i, x) in [-half - 0.8, half].into_iter().enumerate() {
-        b.add(
-            format!("wall_{i}"),
-            cuboid(
-                Vec3::new(x, 0.0, 0.0),
-                Vec3::new(x + 0.8, HEIGHT * 0.6, LENGTH),
-            ),
-            stone,
-        );
+        b.add(format!("wall_{i}"), cuboid(Vec3::new(x, 0.0, 0.0), Vec3::new(x + 0.8, HEIGHT * 0.6, LENGTH)), stone);
     }
-    b.add(
-        "west_wall".into(),
-        cuboid(Vec3::new(-half, 0.0, -0.8), Vec3::new(half, HEIGHT, 0.0)),
-        stone,
-    );
+    b.add("west_wall".into(), cuboid(Vec3::new(-half, 0.0, -0.8), Vec3::new(half, HEIGHT, 0.0)), stone);
     // Aisle ceilings, and the apse closing the east end as a half ring of wall pieces.
     for (i, x) in [-half, NAVE * 0.5].into_iter().enumerate() {
         b.add(
             format!("aisle_roof_{i}"),
-            cuboid(
-                Vec3::new(x, HEIGHT * 0.6, 0.0),
-                Vec3::new(x + AISLE, HEIGHT * 0.6 + 0.5, LENGTH),
-            ),
+            cuboid(Vec3::new(x, HEIGHT * 0.6, 0.0), Vec3::new(x + AISLE, HEIGHT * 0.6 + 0.5, LENGTH)),
             stone,
         );
     }
     let mut apse = Mesh::default();
     for k in 0..seg {
         let a0 = PI * k as f32 / seg as f32;
-        let c = Vec3::new(
-            half * a0.cos(),
-            HEIGHT * 0.5,
-            LENGTH + half * 0.6 * a0.sin(),
-        );
-        apse.append(&oriented_box(
-            c,
-            Vec3::new(half * PI / seg as f32 * 0.6, HEIGHT * 0.5, 0.4),
-            a0 + PI * 0.5,
-        ));
+        let c = Vec3::new(half * a0.cos(), HEIGHT * 0.5, LENGTH + half * 0.6 * a0.sin());
+        apse.append(&oriented_box(c, Vec3::new(half * PI / seg as f32 * 0.6, HEIGHT * 0.5, 0.4), a0 + PI * 0.5));
     }
     b.add("apse".into(), apse, stone);
     // Columns every bay on both sides of the nave, with arches between them.
@@ -105,10 +72,7 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
             let col = merge([
                 &block(base + Vec3::new(0.0, 0.3, 0.0), Vec3::new(0.8, 0.3, 0.8)),
                 &cylinder(base + Vec3::new(0.0, 0.6, 0.0), 0.5, col_h - 1.2, seg),
-                &block(
-                    base + Vec3::new(0.0, col_h - 0.3, 0.0),
-                    Vec3::new(0.75, 0.3, 0.75),
-                ),
+                &block(base + Vec3::new(0.0, col_h - 0.3, 0.0), Vec3::new(0.75, 0.3, 0.75)),
             ]);
             b.add(format!("column_{side}_{k}"), col, stone);
             if k < bays {
@@ -121,10 +85,7 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
         }
         b.add(
             format!("clerestory_{side}"),
-            cuboid(
-                Vec3::new(x - 0.4, col_h + bay * 0.5, 0.0),
-                Vec3::new(x + 0.4, HEIGHT * 0.75, LENGTH),
-            ),
+            cuboid(Vec3::new(x - 0.4, col_h + bay * 0.5, 0.0), Vec3::new(x + 0.4, HEIGHT * 0.75, LENGTH)),
             stone,
         );
     }
@@ -133,19 +94,9 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
         let mut v = Mesh::default();
         for i in 0..seg {
             let a = PI * (i as f32 + 0.5) / seg as f32;
-            let c = Vec3::new(
-                -NAVE * 0.5 * a.cos(),
-                HEIGHT * 0.75 + NAVE * 0.5 * a.sin(),
-                (k as f32 + 0.5) * bay,
-            );
-            let mut m = block(
-                Vec3::ZERO,
-                Vec3::new(NAVE * 0.5 * PI / seg as f32 * 0.55, 0.3, bay * 0.5),
-            );
-            m = super::shapes::transformed(
-                &m,
-                &(Mat4::from_translation(c) * Mat4::from_rotation_z(a - PI * 0.5)),
-            );
+            let c = Vec3::new(-NAVE * 0.5 * a.cos(), HEIGHT * 0.75 + NAVE * 0.5 * a.sin(), (k as f32 + 0.5) * bay);
+            let mut m = block(Vec3::ZERO, Vec3::new(NAVE * 0.5 * PI / seg as f32 * 0.55, 0.3, bay * 0.5));
+            m = super::shapes::transformed(&m, &(Mat4::from_translation(c) * Mat4::from_rotation_z(a - PI * 0.5)));
             v.append(&m);
         }
         b.add(format!("vault_{k}"), v, stone);
@@ -157,15 +108,9 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
         for (s, x) in [(0, -3.6), (1, 3.6)] {
             let c = Vec3::new(x, 0.0, z);
             let mut pew = block(c + Vec3::new(0.0, 0.45, 0.0), Vec3::new(2.4, 0.04, 0.25));
-            pew.append(&block(
-                c + Vec3::new(0.0, 0.75, 0.27),
-                Vec3::new(2.4, 0.3, 0.03),
-            ));
+            pew.append(&block(c + Vec3::new(0.0, 0.75, 0.27), Vec3::new(2.4, 0.3, 0.03)));
             for e in [-2.35, 2.35] {
-                pew.append(&block(
-                    c + Vec3::new(e, 0.45, 0.0),
-                    Vec3::new(0.05, 0.45, 0.3),
-                ));
+                pew.append(&block(c + Vec3::new(e, 0.45, 0.0), Vec3::new(0.05, 0.45, 0.3)));
             }
             b.add(format!("pew_{r}_{s}"), pew, wood);
         }
@@ -173,47 +118,19 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
     // Dynamic objects near the crossing: a spinning sculpture on a plinth, a lifted box,
     // and a figure walking a circle around them.
     let centre = Vec3::new(0.0, 0.0, 34.0);
-    b.add(
-        "plinth".into(),
-        block(centre + Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.8, 0.5, 0.8)),
-        stone,
-    );
+    b.add("plinth".into(), block(centre + Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.8, 0.5, 0.8)), stone);
     let sculpture = merge([
-        &block(
-            centre + Vec3::new(0.0, 2.0, 0.0),
-            Vec3::new(0.15, 1.0, 0.15),
-        ),
-        &block(
-            centre + Vec3::new(0.0, 2.3, 0.0),
-            Vec3::new(0.9, 0.12, 0.12),
-        ),
-        &block(
-            centre + Vec3::new(0.0, 1.6, 0.0),
-            Vec3::new(0.12, 0.12, 0.7),
-        ),
+        &block(centre + Vec3::new(0.0, 2.0, 0.0), Vec3::new(0.15, 1.0, 0.15)),
+        &block(centre + Vec3::new(0.0, 2.3, 0.0), Vec3::new(0.9, 0.12, 0.12)),
+        &block(centre + Vec3::new(0.0, 1.6, 0.0), Vec3::new(0.12, 0.12, 0.7)),
     ]);
-    b.add_dynamic(
-        "sculpture".into(),
-        sculpture,
-        bronze,
-        Animation::Spin {
-            pivot: centre,
-            axis: Vec3::Y,
-            rate: 1.2,
-        },
-    );
+    b.add_dynamic("sculpture".into(), sculpture, bronze, Animation::Spin { pivot: centre, axis: Vec3::Y, rate: 1.2 });
     let crate_at = centre + Vec3::new(3.0, 0.0, -3.0);
     b.add_dynamic(
         "lifted_box".into(),
-        cuboid(
-            crate_at + Vec3::new(-0.6, 0.0, -0.6),
-            crate_at + Vec3::new(0.6, 1.2, 0.6),
-        ),
+        cuboid(crate_at + Vec3::new(-0.6, 0.0, -0.6), crate_at + Vec3::new(0.6, 1.2, 0.6)),
         wood,
-        Animation::Lift {
-            height: 1.5,
-            period: 6.0,
-        },
+        Animation::Lift { height: 1.5, period: 6.0 },
     );
     let radius = 4.5;
     let feet = centre + Vec3::new(radius, 0.0, 0.0);
@@ -243,16 +160,8 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
     for (i, dz) in [(0, -0.1), (1, 0.1)] {
         let phase = i as f32 * PI;
         let leg = block(hip + Vec3::new(0.0, -0.47, dz), Vec3::new(0.07, 0.47, 0.07));
-        b.add_dynamic(
-            format!("figure_leg_{i}"),
-            leg,
-            cloth,
-            walk(hip + Vec3::new(0.0, 0.0, dz), 0.5, phase),
-        );
-        let arm = block(
-            shoulder + Vec3::new(0.0, -0.3, dz * 3.0),
-            Vec3::new(0.05, 0.3, 0.05),
-        );
+        b.add_dynamic(format!("figure_leg_{i}"), leg, cloth, walk(hip + Vec3::new(0.0, 0.0, dz), 0.5, phase));
+        let arm = block(shoulder + Vec3::new(0.0, -0.3, dz * 3.0), Vec3::new(0.05, 0.3, 0.05));
         b.add_dynamic(
             format!("figure_arm_{i}"),
             arm,
@@ -263,27 +172,14 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
     let frames = scale.pick(48, 300, 300);
     let ring = |a: f32, r: f32, y: f32| [centre.x + r * a.cos(), y, centre.z + r * a.sin()];
     let c = [centre.x, 1.0, centre.z];
-    let keys: Vec<_> = (0..=8)
-        .map(|k| {
-            (
-                ring(PI + k as f32 * PI / 8.0 * 1.5, 9.0, 2.2 + (k % 2) as f32),
-                c,
-            )
-        })
-        .collect();
-    (
-        b.finish(),
-        vec![path("cathedral/orbit", frames, 200.0, &keys)],
-    )
+    let keys: Vec<_> = (0..=8).map(|k| (ring(PI + k as f32 * PI / 8.0 * 1.5, 9.0, 2.2 + (k % 2) as f32), c)).collect();
+    (b.finish(), vec![path("cathedral/orbit", frames, 200.0, &keys)])
 }
 
 /// A box with half extents `half` centred at `c`, turned by `angle` about +y.
 fn oriented_box(c: Vec3, half: Vec3, angle: f32) -> Mesh {
     let m = block(Vec3::ZERO, half);
-    super::shapes::transformed(
-        &m,
-        &(Mat4::from_translation(c) * Mat4::from_quat(Quat::from_rotation_y(angle))),
-    )
+    super::shapes::transformed(&m, &(Mat4::from_translation(c) * Mat4::from_quat(Quat::from_rotation_y(angle))))
 }
 
 /// A semicircular arch from `a` to `b` (both at the springing height), built of voussoirs.

@@ -35,10 +35,7 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
             let origin = Vec3::new(STREET + bx as f32 * PITCH, 0.0, STREET + bz as f32 * PITCH);
             b.add(
                 format!("ground_{bx}_{bz}"),
-                cuboid(
-                    origin - Vec3::new(STREET, 0.2, STREET),
-                    origin + Vec3::new(BLOCK, 0.0, BLOCK),
-                ),
+                cuboid(origin - Vec3::new(STREET, 0.2, STREET), origin + Vec3::new(BLOCK, 0.0, BLOCK)),
                 ground,
             );
             let lot = BLOCK / lots as f32;
@@ -65,12 +62,10 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
             let side = scale.pick(6, 12, 12);
             for k in 0..side {
                 let t = (k as f32 + 0.5) / side as f32 * BLOCK;
-                for (i, p) in [
-                    Vec3::new(origin.x - 2.5, 0.0, origin.z + t),
-                    Vec3::new(origin.x + t, 0.0, origin.z - 2.5),
-                ]
-                .into_iter()
-                .enumerate()
+                for (i, p) in
+                    [Vec3::new(origin.x - 2.5, 0.0, origin.z + t), Vec3::new(origin.x + t, 0.0, origin.z - 2.5)]
+                        .into_iter()
+                        .enumerate()
                 {
                     let id = format!("{bx}_{bz}_{k}_{i}");
                     if k % 2 == 0 {
@@ -108,39 +103,22 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
             ([sx, 1.7, 4.0], [sx, 1.7, 14.0]),
             ([sx, 1.7, cross * 0.5], [sx + 1.0, 1.7, cross * 0.5 + 10.0]),
             ([sx, 1.7, cross], [sx + 8.0, 1.7, cross + 2.0]),
-            (
-                [sx + PITCH * 0.5, 1.7, cross],
-                [sx + PITCH * 0.5 + 10.0, 1.7, cross],
-            ),
+            ([sx + PITCH * 0.5, 1.7, cross], [sx + PITCH * 0.5 + 10.0, 1.7, cross]),
             ([sx + PITCH, 1.7, cross], [sx + PITCH + 10.0, 1.7, cross]),
         ],
     );
     let top = 8.0 * FLOOR + 40.0;
     // Rise steadily above the roofs, look over the city, and come back down.
-    let rooftop_keys: Vec<([f32; 3], [f32; 3])> = [
-        1.7,
-        1.7,
-        0.25 * top,
-        0.6 * top,
-        top,
-        top,
-        0.6 * top,
-        0.25 * top,
-        1.7,
-        1.7,
-    ]
-    .iter()
-    .enumerate()
-    .map(|(k, &y)| {
-        let z = 10.0 + 15.0 * k as f32;
-        let look = if y > 10.0 {
-            [sx + 20.0, y - 12.0, z + 40.0]
-        } else {
-            [sx, y, z + 20.0]
-        };
-        ([sx, y, z], look)
-    })
-    .collect();
+    let rooftop_keys: Vec<([f32; 3], [f32; 3])> =
+        [1.7, 1.7, 0.25 * top, 0.6 * top, top, top, 0.6 * top, 0.25 * top, 1.7, 1.7]
+            .iter()
+            .enumerate()
+            .map(|(k, &y)| {
+                let z = 10.0 + 15.0 * k as f32;
+                let look = if y > 10.0 { [sx + 20.0, y - 12.0, z + 40.0] } else { [sx, y, z + 20.0] };
+                ([sx, y, z], look)
+            })
+            .collect();
     let rooftop = path("city/rooftop", frames, far, &rooftop_keys);
     // Swift 180° turns at a crossing: the target swings round a circle and back.
     let (cx, cz) = (sx, STREET * 0.5 + PITCH);
@@ -165,14 +143,7 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
 
 /// A building on a square lot: the body (with ledges and a cornice) and its facade detail
 /// on the street sides (window frames and some balconies).
-fn building(
-    r: &mut Rng,
-    min: Vec3,
-    lot: f32,
-    floors: u32,
-    street: [bool; 4],
-    scale: Scale,
-) -> (Mesh, Mesh) {
+fn building(r: &mut Rng, min: Vec3, lot: f32, floors: u32, street: [bool; 4], scale: Scale) -> (Mesh, Mesh) {
     let inset = 0.5;
     let lo = min + Vec3::new(inset, 0.0, inset);
     let hi = min + Vec3::new(lot - inset, floors as f32 * FLOOR, lot - inset);
@@ -180,15 +151,9 @@ fn building(
     let mut detail = Mesh::default();
     for f in (2..floors).step_by(3) {
         let y = f as f32 * FLOOR;
-        body.append(&cuboid(
-            Vec3::new(lo.x - 0.25, y, lo.z - 0.25),
-            Vec3::new(hi.x + 0.25, y + 0.3, hi.z + 0.25),
-        ));
+        body.append(&cuboid(Vec3::new(lo.x - 0.25, y, lo.z - 0.25), Vec3::new(hi.x + 0.25, y + 0.3, hi.z + 0.25)));
     }
-    body.append(&cuboid(
-        Vec3::new(lo.x - 0.5, hi.y - 0.6, lo.z - 0.5),
-        Vec3::new(hi.x + 0.5, hi.y, hi.z + 0.5),
-    ));
+    body.append(&cuboid(Vec3::new(lo.x - 0.5, hi.y - 0.6, lo.z - 0.5), Vec3::new(hi.x + 0.5, hi.y, hi.z + 0.5)));
     let per_floor = scale.pick(2, 4, 4);
     let width = lot - 2.0 * inset;
     for f in 0..floors.saturating_sub(1) {
@@ -203,22 +168,10 @@ fn building(
                 let d = if balcony { 1.0 } else { 0.15 };
                 let (h, wh) = if balcony { (0.2, 1.2) } else { (1.6, 0.7) };
                 let (a, bb) = match side {
-                    0 => (
-                        Vec3::new(lo.x - d, y, lo.z + u - wh),
-                        Vec3::new(lo.x, y + h, lo.z + u + wh),
-                    ),
-                    1 => (
-                        Vec3::new(hi.x, y, lo.z + u - wh),
-                        Vec3::new(hi.x + d, y + h, lo.z + u + wh),
-                    ),
-                    2 => (
-                        Vec3::new(lo.x + u - wh, y, lo.z - d),
-                        Vec3::new(lo.x + u + wh, y + h, lo.z),
-                    ),
-                    _ => (
-                        Vec3::new(lo.x + u - wh, y, hi.z),
-                        Vec3::new(lo.x + u + wh, y + h, hi.z + d),
-                    ),
+                    0 => (Vec3::new(lo.x - d, y, lo.z + u - wh), Vec3::new(lo.x, y + h, lo.z + u + wh)),
+                    1 => (Vec3::new(hi.x, y, lo.z + u - wh), Vec3::new(hi.x + d, y + h, lo.z + u + wh)),
+                    2 => (Vec3::new(lo.x + u - wh, y, lo.z - d), Vec3::new(lo.x + u + wh, y + h, lo.z)),
+                    _ => (Vec3::new(lo.x + u - wh, y, hi.z), Vec3::new(lo.x + u + wh, y + h, hi.z + d)),
                 };
                 detail.append(&cuboid(a, bb));
             }
@@ -231,14 +184,8 @@ fn building(
 fn roof_mesh(min: Vec3, lot: f32, top: f32) -> Mesh {
     let c = min + Vec3::new(lot * 0.5, top, lot * 0.5);
     merge([
-        &block(
-            c + Vec3::new(0.0, 0.6, 0.0),
-            Vec3::new(lot * 0.45, 0.6, lot * 0.45),
-        ),
-        &block(
-            c + Vec3::new(0.0, 1.6, 0.0),
-            Vec3::new(lot * 0.3, 0.4, lot * 0.1),
-        ),
+        &block(c + Vec3::new(0.0, 0.6, 0.0), Vec3::new(lot * 0.45, 0.6, lot * 0.45)),
+        &block(c + Vec3::new(0.0, 1.6, 0.0), Vec3::new(lot * 0.3, 0.4, lot * 0.1)),
     ])
 }
 

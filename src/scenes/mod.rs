@@ -39,12 +39,7 @@ impl Scale {
         Scale::ALL
             .into_iter()
             .find(|x| x.name() == s)
-            .ok_or_else(|| {
-                Error::new(
-                    format!("--scale {s}"),
-                    "unknown scale (expected tiny, default or large)",
-                )
-            })
+            .ok_or_else(|| Error::new(format!("--scale {s}"), "unknown scale (expected tiny, default or large)"))
     }
 
     /// Picks one of three values by scale.
@@ -79,11 +74,7 @@ impl LoadedScene {
     /// Looks a walkthrough up by name; `street` and `city/street` both name `city/street`,
     /// and a path to a file loads a user path.
     pub fn path(&self, name: &str) -> Result<CameraPath> {
-        if let Some(p) = self
-            .paths
-            .iter()
-            .find(|p| p.name == name || p.name.rsplit('/').next() == Some(name))
-        {
+        if let Some(p) = self.paths.iter().find(|p| p.name == name || p.name.rsplit('/').next() == Some(name)) {
             return Ok(p.clone());
         }
         let file = Path::new(name);
@@ -94,11 +85,7 @@ impl LoadedScene {
         let known: Vec<&str> = self.paths.iter().map(|p| p.name.as_str()).collect();
         Err(Error::new(
             format!("--path {name}"),
-            format!(
-                "unknown path for scene {} (known: {}; or a path file)",
-                self.scene.name,
-                known.join(", ")
-            ),
+            format!("unknown path for scene {} (known: {}; or a path file)", self.scene.name, known.join(", ")),
         ))
     }
 }
@@ -110,17 +97,12 @@ pub fn load(name: &str, scale: Scale, seed: u64) -> Result<LoadedScene> {
         "powerplant" => powerplant::generate(scale, seed),
         "office" => office::generate(scale, seed),
         "cathedral" => cathedral::generate(scale, seed),
-        _ if name.ends_with(".obj") || Path::new(name).exists() => {
-            (crate::obj::load(Path::new(name))?, vec![])
-        }
+        _ if name.ends_with(".obj") || Path::new(name).exists() => (crate::obj::load(Path::new(name))?, vec![]),
         _ => {
             let known: Vec<&str> = SCENES.iter().map(|s| s.0).collect();
             return Err(Error::new(
                 format!("--scene {name}"),
-                format!(
-                    "unknown scene (known: {}; or an .obj file)",
-                    known.join(", ")
-                ),
+                format!("unknown scene (known: {}; or an .obj file)", known.join(", ")),
             ));
         }
     };
@@ -128,12 +110,7 @@ pub fn load(name: &str, scale: Scale, seed: u64) -> Result<LoadedScene> {
     let bounds = scene.bounds(0);
     paths.push(CameraPath::orbit(&bounds, frames));
     paths.push(CameraPath::fly(&bounds, frames));
-    Ok(LoadedScene {
-        scene,
-        scale,
-        seed,
-        paths,
-    })
+    Ok(LoadedScene { scene, scale, seed, paths })
 }
 
 /// Collects objects and materials while a generator runs.
@@ -143,40 +120,23 @@ pub(crate) struct SceneBuilder {
 
 impl SceneBuilder {
     pub fn new(name: &str) -> Self {
-        SceneBuilder {
-            scene: Scene {
-                name: name.into(),
-                objects: vec![],
-                materials: vec![],
-            },
-        }
+        SceneBuilder { scene: Scene { name: name.into(), objects: vec![], materials: vec![] } }
     }
 
     /// Adds a material; `shader_cost` 1 is the reference shader.
     pub fn material(&mut self, name: &str, albedo: [f32; 3], shader_cost: f32) -> u32 {
-        self.scene.materials.push(Material {
-            name: name.into(),
-            albedo: Vec3::from(albedo),
-            shader_cost,
-        });
+        self.scene.materials.push(Material { name: name.into(), albedo: Vec3::from(albedo), shader_cost });
         self.scene.materials.len() as u32 - 1
     }
 
     pub fn add(&mut self, name: String, mesh: Mesh, material: u32) {
         if !mesh.triangles.is_empty() {
-            self.scene
-                .objects
-                .push(Object::new(name, mesh, material, Motion::Static));
+            self.scene.objects.push(Object::new(name, mesh, material, Motion::Static));
         }
     }
 
     pub fn add_dynamic(&mut self, name: String, mesh: Mesh, material: u32, animation: Animation) {
-        self.scene.objects.push(Object::new(
-            name,
-            mesh,
-            material,
-            Motion::Dynamic(animation),
-        ));
+        self.scene.objects.push(Object::new(name, mesh, material, Motion::Dynamic(animation)));
     }
 
     pub fn finish(self) -> Scene {
@@ -193,12 +153,6 @@ pub(crate) fn path(name: &str, frames: u32, far: f32, keys: &[([f32; 3], [f32; 3
         fov_deg: 60.0,
         near: 0.1,
         far,
-        keys: keys
-            .iter()
-            .map(|(e, t)| Key {
-                eye: Vec3::from(*e),
-                target: Vec3::from(*t),
-            })
-            .collect(),
+        keys: keys.iter().map(|(e, t)| Key { eye: Vec3::from(*e), target: Vec3::from(*t) }).collect(),
     }
 }

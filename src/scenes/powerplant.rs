@@ -24,24 +24,12 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
     // The hall: floor, ceiling and walls as slabs around the inside.
     let t = 1.0;
     let walls = [
-        (
-            Vec3::new(-t, -t, -t),
-            Vec3::new(size.x + t, 0.0, size.z + t),
-        ),
-        (
-            Vec3::new(-t, size.y, -t),
-            Vec3::new(size.x + t, size.y + t, size.z + t),
-        ),
+        (Vec3::new(-t, -t, -t), Vec3::new(size.x + t, 0.0, size.z + t)),
+        (Vec3::new(-t, size.y, -t), Vec3::new(size.x + t, size.y + t, size.z + t)),
         (Vec3::new(-t, 0.0, -t), Vec3::new(0.0, size.y, size.z + t)),
-        (
-            Vec3::new(size.x, 0.0, -t),
-            Vec3::new(size.x + t, size.y, size.z + t),
-        ),
+        (Vec3::new(size.x, 0.0, -t), Vec3::new(size.x + t, size.y, size.z + t)),
         (Vec3::new(0.0, 0.0, -t), Vec3::new(size.x, size.y, 0.0)),
-        (
-            Vec3::new(0.0, 0.0, size.z),
-            Vec3::new(size.x, size.y, size.z + t),
-        ),
+        (Vec3::new(0.0, 0.0, size.z), Vec3::new(size.x, size.y, size.z + t)),
     ];
     for (i, (lo, hi)) in walls.iter().enumerate() {
         b.add(format!("hall_{i}"), cuboid(*lo, *hi), concrete);
@@ -49,21 +37,12 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
     // Boilers in two rows along x, each wrapped in rings.
     let mut r = rng.fork(1);
     for k in 0..boilers {
-        let x =
-            size.x * (k / 2) as f32 * 2.0 / boilers.max(2) as f32 + size.x / boilers.max(2) as f32;
-        let z = if k % 2 == 0 {
-            size.z * 0.3
-        } else {
-            size.z * 0.7
-        };
+        let x = size.x * (k / 2) as f32 * 2.0 / boilers.max(2) as f32 + size.x / boilers.max(2) as f32;
+        let z = if k % 2 == 0 { size.z * 0.3 } else { size.z * 0.7 };
         let h = size.y * r.range(0.6, 0.85);
         let rad = r.range(6.0, 9.0).min(size.z * 0.12);
         let base = Vec3::new(x, 0.0, z);
-        b.add(
-            format!("boiler_{k}"),
-            cylinder(base, rad, h, seg * 3),
-            steel,
-        );
+        b.add(format!("boiler_{k}"), cylinder(base, rad, h, seg * 3), steel);
         let rings = scale.pick(4, 24, 24);
         for i in 0..rings {
             let y = h * (i as f32 + 0.5) / rings as f32;
@@ -90,10 +69,7 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
             let x = size.x * (s as f32 + 0.5) / strips as f32;
             b.add(
                 format!("stairs_{l}_{s}"),
-                stairs(
-                    Vec3::new(x, y - size.y / (levels + 1) as f32, z + 1.6),
-                    size.y / (levels + 1) as f32,
-                ),
+                stairs(Vec3::new(x, y - size.y / (levels + 1) as f32, z + 1.6), size.y / (levels + 1) as f32),
                 steel,
             );
         }
@@ -102,11 +78,7 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
     for k in 0..runs {
         let mut r = rng.fork(1000 + k as u64);
         let radius = r.range(0.15, 0.9);
-        let mut p = Vec3::new(
-            r.range(2.0, size.x - 2.0),
-            r.range(1.0, size.y - 2.0),
-            r.range(2.0, size.z - 2.0),
-        );
+        let mut p = Vec3::new(r.range(2.0, size.x - 2.0), r.range(1.0, size.y - 2.0), r.range(2.0, size.z - 2.0));
         let mut run = Mesh::default();
         let mut axis = r.int(0, 2) as usize;
         for _ in 0..r.int(3, 6) {
@@ -120,11 +92,7 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
             p = q;
             axis = (axis + r.int(1, 2) as usize) % 3;
         }
-        b.add(
-            format!("pipe_{k}"),
-            run,
-            if k % 3 == 0 { copper } else { steel },
-        );
+        b.add(format!("pipe_{k}"), run, if k % 3 == 0 { copper } else { steel });
     }
     // Small objects: valves, cabinets, tanks on the floor.
     let small = scale.pick(40u32, 3000, 9000);
@@ -132,15 +100,9 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
         let mut r = rng.fork(500_000 + k as u64);
         let p = Vec3::new(r.range(1.0, size.x - 1.0), 0.0, r.range(1.0, size.z - 1.0));
         let mesh = match k % 3 {
-            0 => block(
-                p + Vec3::new(0.0, 0.9, 0.0),
-                Vec3::new(r.range(0.3, 1.2), 0.9, r.range(0.3, 0.8)),
-            ),
+            0 => block(p + Vec3::new(0.0, 0.9, 0.0), Vec3::new(r.range(0.3, 1.2), 0.9, r.range(0.3, 0.8))),
             1 => cylinder(p, r.range(0.4, 1.5), r.range(0.8, 3.0), seg),
-            _ => merge([
-                &cylinder(p, 0.1, 1.2, 6),
-                &cylinder(p + Vec3::new(0.0, 1.2, 0.0), 0.35, 0.1, seg),
-            ]),
+            _ => merge([&cylinder(p, 0.1, 1.2, 6), &cylinder(p + Vec3::new(0.0, 1.2, 0.0), 0.35, 0.1, seg)]),
         };
         b.add(format!("equipment_{k}"), mesh, paint);
     }
@@ -170,20 +132,11 @@ fn catwalk(x0: f32, x1: f32, y: f32, z: f32) -> Mesh {
     for side in [-w, w] {
         let mut x = x0;
         while x <= x1 {
-            m.append(&block(
-                Vec3::new(x, y + 0.55, z + side),
-                Vec3::new(0.04, 0.55, 0.04),
-            ));
+            m.append(&block(Vec3::new(x, y + 0.55, z + side), Vec3::new(0.04, 0.55, 0.04)));
             x += 2.0;
         }
-        m.append(&cuboid(
-            Vec3::new(x0, y + 1.05, z + side - 0.04),
-            Vec3::new(x1, y + 1.1, z + side + 0.04),
-        ));
-        m.append(&cuboid(
-            Vec3::new(x0, y + 0.5, z + side - 0.03),
-            Vec3::new(x1, y + 0.54, z + side + 0.03),
-        ));
+        m.append(&cuboid(Vec3::new(x0, y + 1.05, z + side - 0.04), Vec3::new(x1, y + 1.1, z + side + 0.04)));
+        m.append(&cuboid(Vec3::new(x0, y + 0.5, z + side - 0.03), Vec3::new(x1, y + 0.54, z + side + 0.03)));
     }
     m
 }

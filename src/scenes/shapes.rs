@@ -26,10 +26,7 @@ pub fn cuboid(min: Vec3, max: Vec3) -> Mesh {
     ];
     Mesh {
         positions: (0..8).map(p).collect(),
-        triangles: QUADS
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .collect(),
+        triangles: QUADS.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect(),
     }
 }
 
@@ -68,18 +65,12 @@ pub fn pipe(a: Vec3, b: Vec3, radius: f32, segments: u32) -> Mesh {
     let d = b - a;
     let len = d.length();
     let rot = glam::Quat::from_rotation_arc(Vec3::Y, d / len.max(1e-6));
-    transformed(
-        &cylinder(Vec3::ZERO, radius, len, segments),
-        &(Mat4::from_translation(a) * Mat4::from_quat(rot)),
-    )
+    transformed(&cylinder(Vec3::ZERO, radius, len, segments), &(Mat4::from_translation(a) * Mat4::from_quat(rot)))
 }
 
 /// A mesh moved by an affine transform (orientation is kept for proper rotations).
 pub fn transformed(m: &Mesh, t: &Mat4) -> Mesh {
-    Mesh {
-        positions: m.positions.iter().map(|&p| t.transform_point3(p)).collect(),
-        triangles: m.triangles.clone(),
-    }
+    Mesh { positions: m.positions.iter().map(|&p| t.transform_point3(p)).collect(), triangles: m.triangles.clone() }
 }
 
 /// Merges meshes into one.
@@ -114,9 +105,7 @@ mod tests {
                 *edges.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
             }
         }
-        edges
-            .iter()
-            .all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1))
+        edges.iter().all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1))
     }
 
     #[test]
