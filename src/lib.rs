@@ -9,6 +9,7 @@
 pub mod bench;
 pub mod charts;
 pub mod cli;
+pub mod cull;
 pub mod error;
 pub mod experiment;
 pub mod gantt;

@@ -38,6 +38,28 @@ pub fn camera_at(path: &CameraPath, frame: u32) -> Result<Camera> {
     Ok(path.camera(frame))
 }
 
+/// The full render used as ground truth: every object at `frame` except those wholly
+/// outside the frustum (which cannot cover a pixel), so it equals drawing all.
+pub fn render_visible_set(
+    r: &mut Rasterizer,
+    s: &LoadedScene,
+    camera: &Camera,
+    frame: u32,
+    frustum: &vislab_raster::Frustum,
+) -> Frame {
+    let aspect = r.width() as f32 / r.height() as f32;
+    r.begin_frame(camera.view(), camera.projection(aspect));
+    for (id, o) in s.scene.objects.iter().enumerate() {
+        if frustum.classify(&o.bounds(frame)) == vislab_raster::Containment::Outside {
+            continue;
+        }
+        let model = o.transform(frame);
+        let prev = o.is_dynamic().then(|| o.previous_transform(frame));
+        r.draw(&o.mesh, &model, prev.as_ref(), id as u32, o.material, true);
+    }
+    r.frame()
+}
+
 /// Draws every object of the scene at `frame` seen by `camera`.
 pub fn render_all(r: &mut Rasterizer, s: &LoadedScene, camera: &Camera, frame: u32) -> Frame {
     let aspect = r.width() as f32 / r.height() as f32;

@@ -1,0 +1,195 @@
+//! The culling experiment: every algorithm over one walkthrough on the simulated device,
+//! frame by frame, with ground truth and accuracy (`vislab cull`).
+
+use crate::error::{Error, Result};
+use crate::scenes::LoadedScene;
+use crate::walkthrough::CameraPath;
+use rayon::prelude::*;
+use vislab_culling::chc::{Chc, ChcParams};
+use vislab_culling::chcpp::{ChcPlusPlus, ChcPlusPlusCuller, ChcPlusPlusParams, Components};
+use vislab_culling::ground_truth;
+use vislab_culling::nohc::Nohc;
+use vislab_culling::opt::Opt;
+use vislab_culling::sw::StopAndWait;
+use vislab_culling::vfc::Vfc;
+use vislab_culling::{Culler, FrameInput, FrameReport, HierarchyParams, ObjectHierarchy};
+use vislab_raster::device::{CostProfile, Device, FrameStats, ShaderMode, SimDevice};
+use vislab_raster::{Channels, Frustum, Rasterizer};
+
+/// One algorithm configuration of an experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Algorithm {
+    Vfc,
+    Sw { threshold: u64 },
+    Chc(ChcParams),
+    ChcPlusPlus(ChcPlusPlusParams),
+    Nohc { threshold: u64 },
+    Opt,
+}
+
+impl Algorithm {
+    /// Parses `vfc`, `sw`, `chc`, `chcpp`, `nohc` or `opt`, with CHC++'s components
+    /// switched off per `chcpp_off` and the visible-pixel `threshold`.
+    pub fn parse(name: &str, chcpp_off: &[String], threshold: u64, batch: usize) -> Result<Algorithm> {
+        Ok(match name {
+            "vfc" => Algorithm::Vfc,
+            "sw" => Algorithm::Sw { threshold },
+            "chc" => Algorithm::Chc(ChcParams { threshold, ..ChcParams::default() }),
+            "chcpp" => {
+                let mut components = Components::ALL;
+                for c in chcpp_off {
+                    components = components.without(c).ok_or_else(|| {
+                        Error::new(format!("--chcpp-off {c}"), "unknown component (expected B, R, TB, MQ, PFC or RQ)")
+                    })?;
+                }
+                Algorithm::ChcPlusPlus(ChcPlusPlusParams {
+                    threshold,
+                    components,
+                    batch_size: batch,
+                    ..ChcPlusPlusParams::default()
+                })
+            }
+            "nohc" => Algorithm::Nohc { threshold },
+            "opt" => Algorithm::Opt,
+            _ => {
+                return Err(Error::new(
+                    format!("--algorithms {name}"),
+                    "unknown algorithm (expected vfc, sw, chc, chcpp, nohc or opt)",
+                ))
+            }
+        })
+    }
+
+    fn culler(&self, setup: &Setup<'_>) -> Box<dyn Culler + Send> {
+        match self {
+            Algorithm::Vfc => Box::new(Vfc),
+            Algorithm::Sw { threshold } => Box::new(StopAndWait { threshold: *threshold }),
+            Algorithm::Chc(p) => Box::new(Chc::new(*p)),
+            Algorithm::ChcPlusPlus(p) => Box::new(ChcPlusPlusCuller {
+                chcpp: ChcPlusPlus::new(*p),
+                materials: setup.scene.scene.objects.iter().map(|o| o.material).collect(),
+                name: "chcpp".into(),
+            }),
+            Algorithm::Nohc { threshold } => {
+                Box::new(Nohc::new(setup.profile.clone(), setup.width, setup.height, *threshold))
+            }
+            Algorithm::Opt => Box::new(Opt),
+        }
+    }
+}
+
+/// What an experiment runs on.
+pub struct Setup<'a> {
+    pub scene: &'a LoadedScene,
+    pub path: CameraPath,
+    pub profile: CostProfile,
+    pub width: u32,
+    pub height: u32,
+    /// Frames to run (the whole path when larger).
+    pub frames: u32,
+    pub shader_mode: ShaderMode,
+    pub hierarchy: HierarchyParams,
+}
+
+/// One algorithm's figures for one frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameRow {
+    pub stats: FrameStats,
+    pub wasted_queries: u64,
+    pub rendered_leaves: u64,
+    pub visible_leaves: u64,
+    pub false_negative_leaves: u64,
+    pub false_positive_leaves: u64,
+    pub wrong_pixels: u64,
+}
+
+/// One frame's classification view for the teaching images: per algorithm the report.
+pub type Reports = Vec<FrameReport>;
+
+/// Runs `algorithms` over the walkthrough; returns per algorithm its frame rows, and the
+/// reports of frame `keep_frame` (for classification images).
+pub fn run(
+    setup: &Setup<'_>,
+    algorithms: &[Algorithm],
+    keep_frame: Option<u32>,
+    progress: &indicatif::ProgressBar,
+) -> Result<(Vec<Vec<FrameRow>>, Reports)> {
+    let scene = &setup.scene.scene;
+    let frames = setup.frames.min(setup.path.frames);
+    if frames == 0 {
+        return Err(Error::new("--frames", "no frames to run"));
+    }
+    let mut hierarchy = crate::build_hierarchy(scene, 0, setup.hierarchy);
+    let mut cullers: Vec<(Box<dyn Culler + Send>, SimDevice<'_>)> = algorithms
+        .iter()
+        .map(|a| {
+            let mut d = SimDevice::new(scene, setup.profile.clone(), setup.width, setup.height, Channels::default());
+            d.shader_mode = setup.shader_mode;
+            (a.culler(setup), d)
+        })
+        .collect();
+    let mut truth = Rasterizer::new(setup.width, setup.height, Channels { ids: true, gbuffer: false });
+    let mut rows = vec![Vec::with_capacity(frames as usize); algorithms.len()];
+    let mut kept = vec![];
+    let aspect = setup.width as f32 / setup.height as f32;
+    progress.set_length(frames as u64);
+    for frame in 0..frames {
+        let bounds: Vec<_> = scene.objects.iter().map(|o| o.bounds(frame)).collect();
+        hierarchy.rebuild_dynamic(&bounds);
+        let camera = setup.path.camera(frame);
+        let frustum = Frustum::from_view_projection(&camera.view_projection(aspect));
+        let gt = crate::render::render_visible_set(&mut truth, setup.scene, &camera, frame, &frustum);
+        let visible = ground_truth::visible_leaves(&hierarchy, &gt.ids);
+        let visible_count = visible.iter().filter(|&&v| v).count() as u64;
+        let input = FrameInput { hierarchy: &hierarchy, camera: &camera, frustum, frame, visible_leaves: &visible };
+        let results: Vec<(FrameRow, FrameReport)> = cullers
+            .par_iter_mut()
+            .map(|(culler, device)| {
+                device.begin_frame(&camera, frame);
+                let report = culler.render_frame(&input, device);
+                let stats = device.end_frame();
+                let depth = device.frame_buffers().depth;
+                let row = FrameRow {
+                    stats,
+                    wasted_queries: wasted(&report, &hierarchy, &setup.profile),
+                    rendered_leaves: report.rendered_leaves.len() as u64,
+                    visible_leaves: visible_count,
+                    false_negative_leaves: ground_truth::false_negatives(&visible, &report.rendered_leaves),
+                    false_positive_leaves: ground_truth::false_positives(&visible, &report.rendered_leaves),
+                    wrong_pixels: ground_truth::wrong_pixels(&depth, &gt.depth),
+                };
+                (row, report)
+            })
+            .collect();
+        for (k, (row, report)) in results.into_iter().enumerate() {
+            rows[k].push(row);
+            if keep_frame == Some(frame) {
+                kept.push(report);
+            }
+        }
+        progress.inc(1);
+    }
+    Ok((rows, kept))
+}
+
+/// Queries that said visible, or whose fixed cost exceeds drawing their nodes'.
+fn wasted(report: &FrameReport, h: &ObjectHierarchy, p: &CostProfile) -> u64 {
+    let query = p.cpu_query_us + p.gpu_query_us;
+    report
+        .queries
+        .iter()
+        .filter(|q| {
+            q.visible || {
+                let render: f64 = q
+                    .nodes
+                    .iter()
+                    .map(|&n| {
+                        h.objects_of(n).len() as f64 * (p.cpu_draw_us + p.gpu_draw_us)
+                            + h.node(n).triangles as f64 * p.gpu_triangle_ns * 1e-3
+                    })
+                    .sum();
+                query > render
+            }
+        })
+        .count() as u64
+}
