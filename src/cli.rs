@@ -103,6 +103,49 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Online occlusion culling on the simulated device: every algorithm over one
+    /// walkthrough, frame by frame, with ground truth. Writes summary.json, frames.csv and
+    /// charts (frame times, queries, state changes); --studies adds the ablation, batch
+    /// size, threshold, shader, frustum-handling and p_keep studies.
+    Cull {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Walkthrough name (see `vislab paths`) or a path file.
+        #[arg(long)]
+        path: String,
+        /// Cost profile: gf8800, modern-desktop, tiler-mobile, or a profile file.
+        #[arg(long, default_value = "gf8800")]
+        profile: String,
+        /// Comma-separated: vfc, sw, chc, chcpp, nohc, opt.
+        #[arg(long, default_value = "vfc,sw,chc,chcpp,nohc,opt", value_delimiter = ',')]
+        algorithms: Vec<String>,
+        /// CHC++ components to switch off: B, R, TB, MQ, PFC, RQ.
+        #[arg(long, value_delimiter = ',')]
+        chcpp_off: Vec<String>,
+        /// Visible pixels a query may report and still count as hidden (0: conservative).
+        #[arg(long, default_value_t = 0)]
+        threshold: u64,
+        /// CHC++ batch size b for previously invisible nodes (table 4.2: 50).
+        #[arg(long, default_value_t = 50)]
+        batch: usize,
+        #[arg(long, default_value_t = 1024)]
+        width: u32,
+        #[arg(long, default_value_t = 768)]
+        height: u32,
+        /// Run only the first N frames of the walkthrough.
+        #[arg(long)]
+        frames: Option<u32>,
+        /// Also run the studies (ablation, batch sizes, thresholds, shaders, frustum
+        /// handling, p_keep) on the first --study-frames frames.
+        #[arg(long)]
+        studies: bool,
+        #[arg(long, default_value_t = 200)]
+        study_frames: u32,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        force: bool,
+    },
     /// Compare the golden images in golden/ with fresh renders; --bless rewrites them.
     Golden {
         /// Rewrite the golden files from fresh renders (review the images before committing).
@@ -278,6 +321,57 @@ pub fn run(command: Command) -> Result<()> {
             dir.write_json("summary.json", &summary)?;
             println!("frame {:.4} ms (CPU busy {:.4}, stall {:.4}; GPU busy {:.4}, idle {:.4}); wrote trace.json, timeline.png, summary.json to {}", stats.frame_ms, stats.cpu_busy_ms, stats.cpu_stall_ms, stats.gpu_busy_ms, stats.gpu_idle_ms, dir.root().display());
             Ok(())
+        }
+        Command::Cull {
+            scene,
+            path,
+            profile,
+            algorithms,
+            chcpp_off,
+            threshold,
+            batch,
+            width,
+            height,
+            frames,
+            studies,
+            study_frames,
+            out,
+            force,
+        } => {
+            if batch == 0 {
+                return Err(Error::new("--batch 0", "batch size must be at least 1"));
+            }
+            if algorithms.is_empty() {
+                return Err(Error::new("--algorithms", "name at least one algorithm"));
+            }
+            crate::render::check_resolution(
+                width,
+                height,
+                vislab_raster::Channels { ids: true, gbuffer: false },
+                crate::render::DEFAULT_MEMORY_LIMIT,
+            )?;
+            let specs = algorithms
+                .iter()
+                .map(|a| crate::cull::Algorithm::parse(a, &chcpp_off, threshold, batch))
+                .collect::<Result<Vec<_>>>()?;
+            let profile = crate::profiles::load(&profile)?;
+            let s = scene.load()?;
+            let walk = s.path(&path)?;
+            if frames == Some(0) {
+                return Err(Error::new("--frames 0", "frame count must be at least 1"));
+            }
+            let dir = OutDir::create(&out, force)?;
+            let setup = crate::cull::Setup {
+                scene: &s,
+                frames: frames.unwrap_or(walk.frames),
+                path: walk,
+                profile,
+                width,
+                height,
+                shader_mode: vislab_raster::device::ShaderMode::Materials,
+                hierarchy: vislab_culling::HierarchyParams::default(),
+            };
+            crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
         }
         Command::Golden { bless, dir } => {
             let mut failed = vec![];

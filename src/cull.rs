@@ -6,7 +6,7 @@ use crate::scenes::LoadedScene;
 use crate::walkthrough::CameraPath;
 use rayon::prelude::*;
 use vislab_culling::chc::{Chc, ChcParams};
-use vislab_culling::chcpp::{ChcPlusPlus, ChcPlusPlusCuller, ChcPlusPlusParams, Components};
+use vislab_culling::chcpp::{ChcPlusPlus, ChcPlusPlusParams, Components};
 use vislab_culling::ground_truth;
 use vislab_culling::nohc::Nohc;
 use vislab_culling::opt::Opt;
@@ -65,11 +65,7 @@ impl Algorithm {
             Algorithm::Vfc => Box::new(Vfc),
             Algorithm::Sw { threshold } => Box::new(StopAndWait { threshold: *threshold }),
             Algorithm::Chc(p) => Box::new(Chc::new(*p)),
-            Algorithm::ChcPlusPlus(p) => Box::new(ChcPlusPlusCuller {
-                chcpp: ChcPlusPlus::new(*p),
-                materials: setup.scene.scene.objects.iter().map(|o| o.material).collect(),
-                name: "chcpp".into(),
-            }),
+            Algorithm::ChcPlusPlus(p) => Box::new(ChcPlusPlus::new(*p)),
             Algorithm::Nohc { threshold } => {
                 Box::new(Nohc::new(setup.profile.clone(), setup.width, setup.height, *threshold))
             }
@@ -103,17 +99,22 @@ pub struct FrameRow {
     pub wrong_pixels: u64,
 }
 
-/// One frame's classification view for the teaching images: per algorithm the report.
-pub type Reports = Vec<FrameReport>;
+/// What a run gives besides the rows: per algorithm the report of the kept frame (for
+/// classification images) and the final p_keep history (CHC++ only).
+#[derive(Default)]
+pub struct Extras {
+    pub reports: Vec<FrameReport>,
+    pub p_keep: Vec<Option<vislab_culling::pkeep::PKeep>>,
+}
 
 /// Runs `algorithms` over the walkthrough; returns per algorithm its frame rows, and the
-/// reports of frame `keep_frame` (for classification images).
+/// extras (reports of frame `keep_frame`).
 pub fn run(
     setup: &Setup<'_>,
     algorithms: &[Algorithm],
     keep_frame: Option<u32>,
     progress: &indicatif::ProgressBar,
-) -> Result<(Vec<Vec<FrameRow>>, Reports)> {
+) -> Result<(Vec<Vec<FrameRow>>, Extras)> {
     let scene = &setup.scene.scene;
     let frames = setup.frames.min(setup.path.frames);
     if frames == 0 {
@@ -128,9 +129,10 @@ pub fn run(
             (a.culler(setup), d)
         })
         .collect();
+    let materials: Vec<u32> = scene.objects.iter().map(|o| o.material).collect();
     let mut truth = Rasterizer::new(setup.width, setup.height, Channels { ids: true, gbuffer: false });
     let mut rows = vec![Vec::with_capacity(frames as usize); algorithms.len()];
-    let mut kept = vec![];
+    let mut extras = Extras::default();
     let aspect = setup.width as f32 / setup.height as f32;
     progress.set_length(frames as u64);
     for frame in 0..frames {
@@ -141,7 +143,14 @@ pub fn run(
         let gt = crate::render::render_visible_set(&mut truth, setup.scene, &camera, frame, &frustum);
         let visible = ground_truth::visible_leaves(&hierarchy, &gt.ids);
         let visible_count = visible.iter().filter(|&&v| v).count() as u64;
-        let input = FrameInput { hierarchy: &hierarchy, camera: &camera, frustum, frame, visible_leaves: &visible };
+        let input = FrameInput {
+            hierarchy: &hierarchy,
+            camera: &camera,
+            frustum,
+            frame,
+            visible_leaves: &visible,
+            materials: &materials,
+        };
         let results: Vec<(FrameRow, FrameReport)> = cullers
             .par_iter_mut()
             .map(|(culler, device)| {
@@ -164,12 +173,13 @@ pub fn run(
         for (k, (row, report)) in results.into_iter().enumerate() {
             rows[k].push(row);
             if keep_frame == Some(frame) {
-                kept.push(report);
+                extras.reports.push(report);
             }
         }
         progress.inc(1);
     }
-    Ok((rows, kept))
+    extras.p_keep = cullers.iter().map(|(c, _)| c.p_keep().cloned()).collect();
+    Ok((rows, extras))
 }
 
 /// Queries that said visible, or whose fixed cost exceeds drawing their nodes'.

@@ -10,6 +10,8 @@ pub mod bench;
 pub mod charts;
 pub mod cli;
 pub mod cull;
+pub mod cull_output;
+pub mod cull_studies;
 pub mod error;
 pub mod experiment;
 pub mod gantt;

@@ -13,14 +13,15 @@
 //! functions below it carry the names of fig. 4.7.
 
 use crate::culler::{
-    eye_near, hash_random, in_frustum, visit, Culler, DistanceQueue, FrameInput, FrameReport, QueryRecord,
+    eye_near, hash_random, in_frustum, render_sorted, visit, Culler, DistanceQueue, FrameInput, FrameReport,
+    QueryRecord,
 };
 use crate::hierarchy::NodeId;
 use crate::pkeep::{next_group_size, PKeep, PKeepModel};
 use crate::tight_bounds::{TightBoundsCache, TightBoundsParams};
 use crate::visibility::NodeVisibility;
 use std::collections::VecDeque;
-use vislab_raster::device::{CpuWork, Device, QueryHandle};
+use vislab_raster::device::{Device, QueryHandle};
 
 /// The parts of CHC++ that can be switched off for ablation (thesis fig. 4.9).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -169,15 +170,8 @@ impl ChcPlusPlus {
     }
 
     /// Draws the render queue sorted by material (4.3.2.3), before a query batch.
-    fn flush_render_queue(q: &mut Queues, device: &mut dyn Device, materials: &dyn Fn(u32) -> u32) {
-        if q.render.is_empty() {
-            return;
-        }
-        device.cpu_work(CpuWork::SortItems, q.render.len() as u64);
-        q.render.sort_by_key(|&o| (materials(o), o));
-        for o in q.render.drain(..) {
-            device.draw(o);
-        }
+    fn flush_render_queue(input: &FrameInput<'_>, q: &mut Queues, device: &mut dyn Device) {
+        render_sorted(input, &mut q.render, device);
     }
 
     /// Issues one query over the (tight) bounds of `nodes`.
@@ -209,28 +203,21 @@ impl ChcPlusPlus {
         n: NodeId,
         q: &mut Queues,
         device: &mut dyn Device,
-        materials: &dyn Fn(u32) -> u32,
     ) {
         q.i_queue.push(n);
         let batch = if self.c().batching { self.params.batch_size.max(1) } else { 1 };
         if q.i_queue.len() >= batch {
-            self.issue_multi_queries(input, q, device, materials);
+            self.issue_multi_queries(input, q, device);
         }
     }
 
     /// Fig. 4.7 `IssueMultiQueries`: the i-queue as multi-queries, most likely to stay
     /// invisible first, each group as large as maximises eq. 4.5.
-    fn issue_multi_queries(
-        &mut self,
-        input: &FrameInput<'_>,
-        q: &mut Queues,
-        device: &mut dyn Device,
-        materials: &dyn Fn(u32) -> u32,
-    ) {
+    fn issue_multi_queries(&mut self, input: &FrameInput<'_>, q: &mut Queues, device: &mut dyn Device) {
         if q.i_queue.is_empty() {
             return;
         }
-        Self::flush_render_queue(q, device, materials);
+        Self::flush_render_queue(input, q, device);
         let frame = input.frame;
         let mut nodes: Vec<(f64, NodeId)> =
             q.i_queue.drain(..).map(|n| (self.p_keep.p(self.vis.persistence(n, frame)), n)).collect();
@@ -259,14 +246,13 @@ impl ChcPlusPlus {
         pixels: u64,
         q: &mut Queues,
         device: &mut dyn Device,
-        materials: &dyn Fn(u32) -> u32,
     ) {
         let (h, frame) = (input.hierarchy, input.frame);
         let visible = pixels > self.params.threshold;
         q.report.queries.push(QueryRecord { nodes: p.nodes.iter().map(|x| x.0).collect(), visible });
         if visible && p.nodes.len() > 1 {
             // A failed multi-query: query the nodes one by one.
-            Self::flush_render_queue(q, device, materials);
+            Self::flush_render_queue(input, q, device);
             for node in p.nodes {
                 self.issue_query(input, vec![node], q, device);
             }
@@ -311,12 +297,7 @@ impl ChcPlusPlus {
     }
 
     /// Fig. 4.6: the CHC++ main traversal loop, for one frame.
-    fn frame(
-        &mut self,
-        input: &FrameInput<'_>,
-        device: &mut dyn Device,
-        materials: &dyn Fn(u32) -> u32,
-    ) -> FrameReport {
+    fn frame(&mut self, input: &FrameInput<'_>, device: &mut dyn Device) -> FrameReport {
         let (h, frame) = (input.hierarchy, input.frame);
         let c = self.c();
         let mut q = Queues {
@@ -344,7 +325,7 @@ impl ChcPlusPlus {
                     result = Self::first_query_finished(&q, device);
                     if result.is_none() {
                         let n = q.v_queue.pop_front().unwrap_or_default();
-                        Self::flush_render_queue(&mut q, device, materials);
+                        Self::flush_render_queue(input, &mut q, device);
                         self.issue_query(input, vec![(n, true)], &mut q, device);
                     }
                 }
@@ -352,11 +333,11 @@ impl ChcPlusPlus {
                 let pixels = match result {
                     Some(pixels) => pixels,
                     None => {
-                        Self::flush_render_queue(&mut q, device, materials);
+                        Self::flush_render_queue(input, &mut q, device);
                         device.wait(p.query)
                     }
                 };
-                self.handle_returned_query(input, p, pixels, &mut q, device, materials);
+                self.handle_returned_query(input, p, pixels, &mut q, device);
             }
             if let Some((n, inherited)) = q.distance.pop() {
                 visit(device);
@@ -374,7 +355,7 @@ impl ChcPlusPlus {
                         self.vis.pull_up(h, n);
                         self.traverse_node(input, n, keep_old, &mut q, device);
                     } else if !was_visible {
-                        self.query_previously_invisible_node(input, n, &mut q, device, materials);
+                        self.query_previously_invisible_node(input, n, &mut q, device);
                     } else {
                         if h.is_leaf(n) {
                             if self.query_reasonable(n, frame) {
@@ -392,45 +373,41 @@ impl ChcPlusPlus {
                 }
                 if q.distance.is_empty() {
                     // Issue the remaining query batch.
-                    self.issue_multi_queries(input, &mut q, device, materials);
+                    self.issue_multi_queries(input, &mut q, device);
                 }
             }
         }
         // Remaining queries for previously visible nodes, as one batch.
-        Self::flush_render_queue(&mut q, device, materials);
+        Self::flush_render_queue(input, &mut q, device);
         while let Some(n) = q.v_queue.pop_front() {
             self.issue_query(input, vec![(n, true)], &mut q, device);
         }
         while let Some(p) = q.query.pop_front() {
             let pixels = device.wait(p.query);
-            self.handle_returned_query(input, p, pixels, &mut q, device, materials);
+            self.handle_returned_query(input, p, pixels, &mut q, device);
             // Visible answers here only update classifications; anything they render
             // goes out at once.
-            Self::flush_render_queue(&mut q, device, materials);
+            Self::flush_render_queue(input, &mut q, device);
         }
         q.report
     }
 }
 
-/// CHC++ needs each object's material to sort its render queue.
-pub struct ChcPlusPlusCuller {
-    pub chcpp: ChcPlusPlus,
-    pub materials: Vec<u32>,
-    pub name: String,
-}
-
-impl Culler for ChcPlusPlusCuller {
+impl Culler for ChcPlusPlus {
     fn name(&self) -> String {
-        self.name.clone()
+        "chcpp".into()
     }
 
     fn render_frame(&mut self, input: &FrameInput<'_>, device: &mut dyn Device) -> FrameReport {
         let h = input.hierarchy;
-        self.chcpp.vis.begin_frame(h, input.frame);
-        self.chcpp.tight.begin_frame(h);
-        let materials = &self.materials;
-        let report = self.chcpp.frame(input, device, &|o| materials.get(o as usize).copied().unwrap_or(0));
-        self.chcpp.vis.end_frame(h);
+        self.vis.begin_frame(h, input.frame);
+        self.tight.begin_frame(h);
+        let report = self.frame(input, device);
+        self.vis.end_frame(h);
         report
+    }
+
+    fn p_keep(&self) -> Option<&PKeep> {
+        Some(&self.p_keep)
     }
 }

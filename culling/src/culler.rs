@@ -17,6 +17,8 @@ pub struct FrameInput<'a> {
     pub frame: u32,
     /// Ground truth: which nodes are visible leaves this frame (only OPT reads it).
     pub visible_leaves: &'a [bool],
+    /// Each object's material, for render queues sorted by material.
+    pub materials: &'a [u32],
 }
 
 /// One answered query: the nodes it covered (several for a multi-query) and whether
@@ -43,6 +45,10 @@ pub trait Culler {
     fn name(&self) -> String;
     /// Renders the frame (between the device's begin and end of frame).
     fn render_frame(&mut self, input: &FrameInput<'_>, device: &mut dyn Device) -> FrameReport;
+    /// The p_keep history, for algorithms that keep one (CHC++).
+    fn p_keep(&self) -> Option<&crate::pkeep::PKeep> {
+        None
+    }
 }
 
 /// Front-to-back traversal order: nodes by distance from the eye to their box, ties by
@@ -108,6 +114,19 @@ pub fn render_leaf(h: &ObjectHierarchy, leaf: NodeId, device: &mut dyn Device, r
         device.draw(o);
     }
     report.rendered_leaves.push(leaf);
+}
+
+/// Draws `objects` sorted by material (one state change per material), charging the
+/// sort: the render queue of a game engine (thesis 4.3.2.3).
+pub fn render_sorted(input: &FrameInput<'_>, objects: &mut Vec<u32>, device: &mut dyn Device) {
+    if objects.is_empty() {
+        return;
+    }
+    device.cpu_work(CpuWork::SortItems, objects.len() as u64);
+    objects.sort_by_key(|&o| (input.materials.get(o as usize).copied().unwrap_or(0), o));
+    for o in objects.drain(..) {
+        device.draw(o);
+    }
 }
 
 /// Charges the traversal's CPU cost of visiting one node.

@@ -1,7 +1,8 @@
-//! `vfc` — hierarchical view-frustum culling: every leaf in the frustum is drawn, front
-//! to back. The baseline every occlusion culling method must beat.
+//! `vfc` — hierarchical view-frustum culling: every leaf in the frustum is collected in a
+//! render queue, sorted by material and drawn, as an engine without occlusion culling
+//! does. The baseline every occlusion culling method must beat.
 
-use crate::culler::{in_frustum, render_leaf, visit, Culler, DistanceQueue, FrameInput, FrameReport};
+use crate::culler::{in_frustum, render_sorted, visit, Culler, DistanceQueue, FrameInput, FrameReport};
 use vislab_raster::device::Device;
 
 #[derive(Default)]
@@ -17,6 +18,7 @@ impl Culler for Vfc {
         let eye = input.camera.position;
         let mut report = FrameReport::default();
         let mut queue = DistanceQueue::default();
+        let mut render_queue = vec![];
         queue.push(h, eye, h.root(), false);
         while let Some((n, _)) = queue.pop() {
             visit(device);
@@ -25,9 +27,13 @@ impl Culler for Vfc {
             }
             match h.node(n).children {
                 Some(children) if !h.is_leaf(n) => children.iter().for_each(|&c| queue.push(h, eye, c, false)),
-                _ => render_leaf(h, n, device, &mut report),
+                _ => {
+                    report.rendered_leaves.push(n);
+                    render_queue.extend_from_slice(h.objects_of(n));
+                }
             }
         }
+        render_sorted(input, &mut render_queue, device);
         report
     }
 }
