@@ -88,9 +88,13 @@ pub enum Command {
         path: String,
         #[arg(long, default_value_t = 0)]
         frame: u32,
-        /// The command script.
+        /// The command script (or use --algorithm).
         #[arg(long)]
-        script: PathBuf,
+        script: Option<PathBuf>,
+        /// Trace a real frame of a culling algorithm instead of a script: vfc, sw, chc,
+        /// chcpp, nohc or opt, run from frame 0 up to --frame.
+        #[arg(long)]
+        algorithm: Option<String>,
         /// Cost profile: gf8800, modern-desktop, tiler-mobile, or a profile file.
         #[arg(long, default_value = "gf8800")]
         profile: String,
@@ -294,27 +298,54 @@ pub fn run(command: Command) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
             Ok(())
         }
-        Command::Trace { scene, path, frame, script, profile, width, height, out, force } => {
+        Command::Trace { scene, path, frame, script, algorithm, profile, width, height, out, force } => {
             use vislab_raster::device::{Device, SimDevice};
             let channels = vislab_raster::Channels::default();
             crate::render::check_resolution(width, height, channels, crate::render::DEFAULT_MEMORY_LIMIT)?;
             let profile = crate::profiles::load(&profile)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
-            let text = std::fs::read_to_string(&script).map_err(|e| Error::io(&script, e))?;
-            let steps = crate::trace::parse(&text, &script.display().to_string(), &s.scene)?;
+            let (stats, timeline, results) = match (&script, &algorithm) {
+                (Some(script), None) => {
+                    let text = std::fs::read_to_string(script).map_err(|e| Error::io(script, e))?;
+                    let steps = crate::trace::parse(&text, &script.display().to_string(), &s.scene)?;
+                    let mut d = SimDevice::new(&s.scene, profile.clone(), width, height, channels);
+                    d.record_timeline(true);
+                    d.begin_frame(&cam, frame);
+                    let results = crate::trace::run(&steps, &mut d, &s.scene, frame);
+                    let stats = d.end_frame();
+                    (stats, d.timeline().clone(), results)
+                }
+                (None, Some(name)) => {
+                    let spec = crate::cull::Algorithm::parse(name, &[], 0, 50)?;
+                    let setup = crate::cull::Setup {
+                        scene: &s,
+                        path: s.path(&path)?,
+                        profile: profile.clone(),
+                        width,
+                        height,
+                        frames: frame + 1,
+                        shader_mode: vislab_raster::device::ShaderMode::Materials,
+                        hierarchy: vislab_culling::HierarchyParams::default(),
+                    };
+                    let (stats, timeline, _) = crate::cull::trace_algorithm(&setup, &spec, frame)?;
+                    (stats, timeline, vec![])
+                }
+                _ => {
+                    return Err(Error::new(
+                        "--script/--algorithm",
+                        "give exactly one of --script FILE and --algorithm NAME",
+                    ))
+                }
+            };
             let dir = OutDir::create(&out, force)?;
-            let mut d = SimDevice::new(&s.scene, profile.clone(), width, height, channels);
-            d.record_timeline(true);
-            d.begin_frame(&cam, frame);
-            let results = crate::trace::run(&steps, &mut d, &s.scene, frame);
-            let stats = d.end_frame();
-            dir.write("trace.json", d.timeline().to_chrome_trace())?;
+            dir.write("trace.json", timeline.to_chrome_trace())?;
+            let what = algorithm.as_deref().unwrap_or("script");
             crate::gantt::save(
                 &dir,
                 "timeline",
-                &format!("{} frame {frame}, profile {}", s.scene.name, profile.name),
-                d.timeline(),
+                &format!("{} frame {frame}, {what}, profile {}", s.scene.name, profile.name),
+                &timeline,
             )?;
             let results: Vec<_> = results.iter().map(|(q, r)| json!({"query": q, "result": r})).collect();
             let summary = json!({"scene": s.scene.name, "path": path, "frame": frame, "profile": profile.name, "stats": frame_stats_json(&stats), "results": results});
@@ -407,7 +438,7 @@ pub fn run(command: Command) -> Result<()> {
                 ))
             }
         }
-        Command::Report { out, quick, force } => crate::report::run(&OutDir::create(&out, force)?, quick),
+        Command::Report { out, quick, force } => crate::report::run_report(&OutDir::create(&out, force)?, quick),
     }
 }
 

@@ -203,3 +203,54 @@ fn wasted(report: &FrameReport, h: &ObjectHierarchy, p: &CostProfile) -> u64 {
         })
         .count() as u64
 }
+
+/// Runs one algorithm from frame 0 to `frame` (so it has its coherence) and returns the
+/// last frame's statistics, timeline and report: what `vislab trace --algorithm` shows.
+pub fn trace_algorithm(
+    setup: &Setup<'_>,
+    algorithm: &Algorithm,
+    frame: u32,
+) -> Result<(FrameStats, vislab_raster::device::Timeline, FrameReport)> {
+    let scene = &setup.scene.scene;
+    if frame >= setup.path.frames {
+        return Err(Error::new(
+            format!("--frame {frame}"),
+            format!("path {} has frames 0..{}", setup.path.name, setup.path.frames),
+        ));
+    }
+    let materials: Vec<u32> = scene.objects.iter().map(|o| o.material).collect();
+    let mut hierarchy = crate::build_hierarchy(scene, 0, setup.hierarchy);
+    let mut device = SimDevice::new(scene, setup.profile.clone(), setup.width, setup.height, Channels::default());
+    device.shader_mode = setup.shader_mode;
+    let mut culler = algorithm.culler(setup);
+    let mut truth = Rasterizer::new(setup.width, setup.height, Channels { ids: true, gbuffer: false });
+    let aspect = setup.width as f32 / setup.height as f32;
+    let mut last = None;
+    for f in 0..=frame {
+        let bounds: Vec<_> = scene.objects.iter().map(|o| o.bounds(f)).collect();
+        hierarchy.rebuild_dynamic(&bounds);
+        let camera = setup.path.camera(f);
+        let frustum = Frustum::from_view_projection(&camera.view_projection(aspect));
+        let visible = if matches!(algorithm, Algorithm::Opt) {
+            let gt = crate::render::render_visible_set(&mut truth, setup.scene, &camera, f, &frustum);
+            ground_truth::visible_leaves(&hierarchy, &gt.ids)
+        } else {
+            vec![]
+        };
+        device.record_timeline(f == frame);
+        let input = FrameInput {
+            hierarchy: &hierarchy,
+            camera: &camera,
+            frustum,
+            frame: f,
+            visible_leaves: &visible,
+            materials: &materials,
+        };
+        device.begin_frame(&camera, f);
+        let report = culler.render_frame(&input, &mut device);
+        let stats = device.end_frame();
+        last = Some((stats, report));
+    }
+    let (stats, report) = last.ok_or_else(|| Error::new("--frame", "no frame ran"))?;
+    Ok((stats, device.timeline().clone(), report))
+}

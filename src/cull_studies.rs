@@ -26,7 +26,9 @@ pub fn run_all(
     study_frames: u32,
 ) -> Result<()> {
     let bar = progress(0, "culling");
-    let (rows, extras) = run(setup, specs, None, &bar)?;
+    let frames_run = setup.frames.min(setup.path.frames);
+    let keep = frames_run / 2;
+    let (rows, extras) = run(setup, specs, Some(keep), &bar)?;
     bar.finish_and_clear();
     let frames = rows.first().map_or(0, |r| r.len());
     let label = format!("{} {} ({})", setup.scene.scene.name, setup.path.name, setup.profile.name);
@@ -77,10 +79,49 @@ pub fn run_all(
     if let Some(Some(p)) = names.iter().position(|n| n == "chcpp").map(|k| extras.p_keep[k].as_ref()) {
         p_keep_chart(out, p)?;
     }
+    classification_images(out, setup, names, &extras.reports, keep)?;
     if studies {
         run_studies(out, setup, study_frames)?;
     }
     println!("wrote summary.json, frames.csv, reproduction.json and charts to {}", out.root().display());
+    Ok(())
+}
+
+/// The node classification of frame `frame` for CHC and CHC++ side by side, and CHC++'s
+/// multi-query groups (thesis fig. 2.16, 4.2): `classification_<algo>.png`,
+/// `multiqueries_chcpp.png`.
+pub fn classification_images(
+    out: &OutDir,
+    setup: &Setup<'_>,
+    names: &[String],
+    reports: &[vislab_culling::FrameReport],
+    frame: u32,
+) -> Result<()> {
+    let s = setup.scene;
+    let h = crate::build_hierarchy(&s.scene, frame, setup.hierarchy);
+    let camera = setup.path.camera(frame);
+    let (w, hgt) = (setup.width.min(640), setup.height.min(480));
+    let mut r = vislab_raster::Rasterizer::new(w, hgt, vislab_raster::Channels { ids: true, gbuffer: true });
+    let f = crate::render::render_all(&mut r, s, &camera, frame);
+    let background = vislab_raster::images::shade(&f, &s.scene.materials, &[]);
+    for (n, report) in names.iter().zip(reports) {
+        if n == "chc" || n == "chcpp" {
+            crate::explain::classification(
+                out,
+                &format!("classification_{n}"),
+                &h,
+                report,
+                &background,
+                &camera,
+                w,
+                hgt,
+                false,
+            )?;
+        }
+        if n == "chcpp" {
+            crate::explain::classification(out, "multiqueries_chcpp", &h, report, &background, &camera, w, hgt, true)?;
+        }
+    }
     Ok(())
 }
 
@@ -121,7 +162,7 @@ pub fn reproduction(names: &[String], rows: &[Vec<FrameRow>]) -> Value {
 }
 
 /// Thesis fig. 4.4: p_keep(i) measured over the walkthrough against eq. 4.2.
-fn p_keep_chart(out: &OutDir, p: &PKeep) -> Result<()> {
+pub fn p_keep_chart(out: &OutDir, p: &PKeep) -> Result<()> {
     let measured = (0..MAX_PERSISTENCE as u32)
         .filter(|&i| p.all[i as usize] > 0)
         .map(|i| (i as f64, p.keep[i as usize] as f64 / p.all[i as usize] as f64))
@@ -152,7 +193,7 @@ fn chcpp(components: Components, batch: usize, threshold: u64) -> Algorithm {
 }
 
 /// The studies, each on the first `frames` frames.
-fn run_studies(out: &OutDir, setup: &Setup<'_>, frames: u32) -> Result<()> {
+pub fn run_studies(out: &OutDir, setup: &Setup<'_>, frames: u32) -> Result<()> {
     let short = Setup {
         frames: frames.min(setup.frames),
         path: setup.path.clone(),

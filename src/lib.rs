@@ -14,6 +14,7 @@ pub mod cull_output;
 pub mod cull_studies;
 pub mod error;
 pub mod experiment;
+pub mod explain;
 pub mod gantt;
 pub mod golden;
 pub mod obj;

@@ -119,3 +119,79 @@ fn paths_round_trip_through_files() {
     assert!(text.starts_with("# vislab camera path"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn cull_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
+    let mut outputs = vec![];
+    for threads in ["1", "2"] {
+        let dir = temp(&format!("cull{threads}"));
+        let out = vislab(
+            &[
+                "cull",
+                "--scene",
+                "cathedral",
+                "--scale",
+                "tiny",
+                "--path",
+                "orbit",
+                "--frames",
+                "20",
+                "--width",
+                "160",
+                "--height",
+                "120",
+                "--out",
+                dir.to_str().unwrap(),
+                "--force",
+            ],
+            Some(threads),
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        outputs.push(std::fs::read(dir.join("summary.json")).unwrap());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    assert_eq!(outputs[0], outputs[1], "summary.json differs between 1 and 2 threads");
+    let v: serde_json::Value = serde_json::from_slice(&outputs[0]).unwrap();
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["scene", "path", "profile", "frames", "width", "height", "algorithms"]);
+    let algos: Vec<&str> = v["algorithms"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(algos, ["vfc", "sw", "chc", "chcpp", "nohc", "opt"]);
+    let fields: Vec<&str> = v["algorithms"]["chcpp"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(
+        fields,
+        [
+            "mean_frame_ms",
+            "p95_frame_ms",
+            "max_frame_ms",
+            "queries_per_frame",
+            "wasted_queries_per_frame",
+            "state_changes_per_frame",
+            "triangles_per_frame",
+            "stall_ms_per_frame",
+            "gpu_idle_ms_per_frame",
+            "false_negative_leaves",
+            "wrong_pixels"
+        ]
+    );
+}
+
+#[test]
+fn cull_rejects_bad_parameters() {
+    for (args, expect) in [
+        (&["--algorithms", "magic"][..], "unknown algorithm"),
+        (&["--chcpp-off", "XY"], "unknown component"),
+        (&["--batch", "0"], "batch size must be at least 1"),
+        (&["--width", "0"], "width and height must be at least 1"),
+        (&["--profile", "voodoo2"], "unknown profile"),
+        (&["--frames", "0"], "frame count must be at least 1"),
+    ] {
+        let dir = temp("cullbad");
+        let mut all =
+            vec!["cull", "--scene", "city", "--scale", "tiny", "--path", "street", "--out", dir.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let out = vislab(&all, None);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expect) && err.lines().count() == 1, "{args:?}: {err}");
+    }
+}

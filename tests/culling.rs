@@ -87,3 +87,65 @@ fn results_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(at(1), at(2));
 }
+
+/// A grid of separate cubes seen from above: nothing is occluded.
+fn open_grid_obj(n: usize) -> String {
+    let mut s = String::new();
+    let mut v = 0;
+    for i in 0..n {
+        for j in 0..n {
+            let (x, z) = (i as f32 * 6.0, j as f32 * 6.0);
+            s += &format!("o cube_{i}_{j}\n");
+            for k in 0..8 {
+                s += &format!("v {} {} {}\n", x + (k >> 2 & 1) as f32, (k >> 1 & 1) as f32, z + (k & 1) as f32);
+            }
+            let c = |dx: usize, dy: usize, dz: usize| v + 1 + dx * 4 + dy * 2 + dz;
+            for q in [
+                [c(0, 0, 0), c(0, 0, 1), c(0, 1, 1), c(0, 1, 0)],
+                [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)],
+                [c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1)],
+                [c(0, 1, 0), c(0, 1, 1), c(1, 1, 1), c(1, 1, 0)],
+                [c(0, 0, 0), c(0, 1, 0), c(1, 1, 0), c(1, 0, 0)],
+                [c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)],
+            ] {
+                s += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
+            }
+            v += 8;
+        }
+    }
+    s
+}
+
+#[test]
+fn with_nothing_occluded_chcpp_stays_within_five_percent_of_vfc() {
+    let dir = std::env::temp_dir().join(format!("vislab-open-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("grid.obj");
+    std::fs::write(&obj, open_grid_obj(30)).unwrap();
+    let path = dir.join("above.path");
+    std::fs::write(
+        &path,
+        "frames 60\nfov 60\nnear 0.5\nfar 1000\nkey 80 150 80 87 0 87\nkey 95 150 90 87 0 87\nkey 90 150 95 87 0 87\n",
+    )
+    .unwrap();
+    let s = scenes::load(obj.to_str().unwrap(), Scale::Tiny, 1).unwrap();
+    let setup = Setup {
+        path: s.path(path.to_str().unwrap()).unwrap(),
+        scene: &s,
+        profile: vislab::profiles::load("gf8800").unwrap(),
+        width: 320,
+        height: 240,
+        frames: 60,
+        shader_mode: ShaderMode::Materials,
+        // Small leaves, so there are many nodes to query.
+        hierarchy: HierarchyParams { leaf_triangles: 120, ..HierarchyParams::default() },
+    };
+    let algorithms: Vec<Algorithm> =
+        ["vfc", "chcpp"].iter().map(|a| Algorithm::parse(a, &[], 0, 50).unwrap()).collect();
+    let rows = run(&setup, &algorithms, None, &indicatif::ProgressBar::hidden()).unwrap().0;
+    let mean = |k: usize| rows[k].iter().map(|r| r.stats.frame_ms).sum::<f64>() / rows[k].len() as f64;
+    assert!(rows[0][0].visible_leaves > 50, "the grid should span many leaves: {}", rows[0][0].visible_leaves);
+    assert!(rows.iter().flatten().all(|r| r.wrong_pixels == 0));
+    assert!(mean(1) <= 1.05 * mean(0), "CHC++ {:.4} ms against VFC {:.4} ms", mean(1), mean(0));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

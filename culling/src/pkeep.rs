@@ -67,17 +67,23 @@ pub fn value(p_keeps: &[f64]) -> f64 {
 }
 
 /// The greedy grouping of thesis 4.3.3.1 for p_keep values sorted in descending order:
-/// the size j of the next multi-query, where V(M_j) reaches its maximum.
+/// the size j ≥ 2 of the next multi-query where V(M_j) reaches its maximum — or 1 when
+/// no multi-query beats querying the first node alone. A single query never has to be
+/// repeated, so its value is exactly 1; eq. 4.3 would charge it 1 + p_fail, and for nodes
+/// likely to turn visible V(M_j) then grows towards 1 from below without a maximum.
 pub fn next_group_size(sorted_p_keeps: &[f64]) -> usize {
-    let (mut best, mut best_value) = (1.min(sorted_p_keeps.len()), f64::NEG_INFINITY);
-    let mut product = 1.0;
-    for (j, p) in sorted_p_keeps.iter().enumerate() {
+    if sorted_p_keeps.len() < 2 {
+        return sorted_p_keeps.len();
+    }
+    let (mut best, mut best_value) = (1, 1.0);
+    let mut product = sorted_p_keeps[0];
+    for (j, p) in sorted_p_keeps.iter().enumerate().skip(1) {
         product *= p;
         let m = (j + 1) as f64;
         let v = m / (1.0 + (1.0 - product) * m);
         if v > best_value {
             (best, best_value) = (j + 1, v);
-        } else {
+        } else if best > 1 {
             break;
         }
     }
