@@ -128,6 +128,8 @@ struct Tile {
     material: Vec<u32>,
     motion: Vec<Vec3>,
     bin: Vec<u32>,
+    /// Whether the tile has work for the next flush.
+    queued: bool,
     /// Copies of the binned triangles in bin order, so a tile reads its work
     /// sequentially instead of gathering from the frame's triangle arena.
     bin_tris: Vec<ScreenTri>,
@@ -150,6 +152,10 @@ pub struct Rasterizer {
     query_tris: Vec<ScreenTri>,
     shading: Vec<Shading>,
     queries: Vec<Query>,
+    /// Queries before this index have results.
+    resolved: usize,
+    /// Tiles with work for the next flush.
+    dirty: Vec<u32>,
     draws: Vec<Counts>,
     current_draw: u32,
     stats: RasterStats,
@@ -200,6 +206,7 @@ impl Rasterizer {
                     material: vec![0; sized(full)],
                     motion: vec![Vec3::ZERO; sized(full)],
                     bin: Vec::new(),
+                    queued: false,
                     bin_tris: Vec::new(),
                     query_counts: Vec::new(),
                     draw_counts: Vec::new(),
@@ -218,6 +225,8 @@ impl Rasterizer {
             query_tris: Vec::new(),
             shading: Vec::new(),
             queries: Vec::new(),
+            resolved: 0,
+            dirty: Vec::new(),
             draws: Vec::new(),
             current_draw: 0,
             stats: RasterStats::default(),
@@ -255,6 +264,8 @@ impl Rasterizer {
         self.query_tris.clear();
         self.shading.clear();
         self.queries.clear();
+        self.resolved = 0;
+        self.dirty.clear();
         self.draws.clear();
         self.stats = RasterStats::default();
         self.tiles.par_iter_mut().for_each(|t| {
@@ -268,6 +279,7 @@ impl Rasterizer {
             t.motion.fill(Vec3::ZERO);
             t.bin.clear();
             t.bin_tris.clear();
+            t.queued = false;
             t.query_counts.clear();
             t.draw_counts.clear();
             t.stats = RasterStats::default();
@@ -339,6 +351,18 @@ impl Rasterizer {
     /// a multi-query counts the samples of all its boxes together.
     pub fn query(&mut self, boxes: &[Aabb], mode: QueryMode) -> QueryId {
         let id = self.queries.len() as u32;
+        if self.hidden_by_tile_bounds(boxes) {
+            self.stats.hiz_rejects += 1;
+            let empty = self.query_tris.len() as u32;
+            self.queries.push(Query {
+                tris: empty..empty,
+                z_min: 1.0,
+                mode,
+                result: Some(0),
+                counts: Counts::default(),
+            });
+            return QueryId(id);
+        }
         let start = self.query_tris.len() as u32;
         for b in boxes {
             let c = b.corners().map(|p| ClipVertex { pos: self.view_proj * p.extend(1.0), attr: [0.0; 3] });
@@ -352,12 +376,11 @@ impl Rasterizer {
             .iter()
             .map(|t| t.z_min)
             .fold(f32::INFINITY, f32::min);
-        let mut seen = vec![false; self.tiles.len()];
         for i in tris.clone() {
             for tile in tiles_of(&self.query_tris[i as usize], self.tiles_x) {
-                if !seen[tile] {
-                    seen[tile] = true;
-                    self.tiles[tile].bin.push(QUERY_BIT | id);
+                // A tile gets the query once, however many of its triangles touch it.
+                if self.tiles[tile].bin.last() != Some(&(QUERY_BIT | id)) {
+                    self.bin(tile, QUERY_BIT | id);
                 }
             }
         }
@@ -365,20 +388,70 @@ impl Rasterizer {
         QueryId(id)
     }
 
+    /// The rectangle test of hierarchical z: whether the boxes' screen rectangle lies in
+    /// tiles whose farthest depth is nearer than the boxes' nearest point. Depths only
+    /// decrease, so a tile's bound is valid even with draws still pending; a tile with no
+    /// pending work gets its bound refreshed first. Boxes reaching behind the near plane
+    /// are never rejected here.
+    fn hidden_by_tile_bounds(&mut self, boxes: &[Aabb]) -> bool {
+        let (mut lo, mut hi, mut z_min) =
+            (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY), f32::INFINITY);
+        for b in boxes {
+            for c in b.corners() {
+                let p = self.view_proj * c.extend(1.0);
+                if !(p.w > 0.0 && p.z >= 0.0) || !p.is_finite() {
+                    return false;
+                }
+                let ndc = glam::Vec2::new(p.x, p.y) / p.w;
+                lo = lo.min(ndc);
+                hi = hi.max(ndc);
+                z_min = z_min.min(p.z / p.w);
+            }
+        }
+        let (w, h) = (self.width as f32, self.height as f32);
+        // Pixel rectangle, widened by a pixel against rounding; y flips to screen rows.
+        let x0 = (((lo.x * 0.5 + 0.5) * w).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
+        let x1 = (((hi.x * 0.5 + 0.5) * w).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
+        let y0 = (((0.5 - hi.y * 0.5) * h).floor() - 1.0).clamp(0.0, h - 1.0) as u32;
+        let y1 = (((0.5 - lo.y * 0.5) * h).ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
+        for ty in y0 / TILE..=y1 / TILE {
+            for tx in x0 / TILE..=x1 / TILE {
+                let t = &mut self.tiles[(ty * self.tiles_x + tx) as usize];
+                if !t.queued {
+                    t.refresh_z_max();
+                }
+                if z_min < t.z_max {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
     /// Runs all recorded work.
     pub fn flush(&mut self) {
-        if self.tiles.iter().all(|t| t.bin.is_empty()) {
+        if self.dirty.is_empty() && self.resolved == self.queries.len() {
             return;
         }
         let (tris, shading, queries) = (&self.query_tris, &self.shading, &self.queries);
         let gbuffer = self.channels.gbuffer;
         let ids = self.channels.ids || gbuffer;
-        self.tiles.par_iter_mut().for_each(|t| t.run(tris, shading, queries, ids, gbuffer));
-        let mut counts = vec![Counts::default(); self.queries.len()];
-        for t in &mut self.tiles {
+        // Tiles run independently, so running a few on this thread gives the same result
+        // as spreading many over the pool, without its dispatch cost.
+        if self.dirty.len() <= 4 {
+            for &i in &self.dirty {
+                self.tiles[i as usize].run(tris, shading, queries, ids, gbuffer);
+            }
+        } else {
+            self.tiles.par_iter_mut().filter(|t| t.queued).for_each(|t| t.run(tris, shading, queries, ids, gbuffer));
+        }
+        let first = self.resolved;
+        let mut counts = vec![Counts::default(); self.queries.len() - first];
+        for &i in &self.dirty {
+            let t = &mut self.tiles[i as usize];
             for &(q, n) in &t.query_counts {
-                counts[q as usize].covered += n.covered;
-                counts[q as usize].passed += n.passed;
+                counts[q as usize - first].covered += n.covered;
+                counts[q as usize - first].passed += n.passed;
             }
             for &(d, n) in &t.draw_counts {
                 let c = &mut self.draws[d as usize];
@@ -389,17 +462,18 @@ impl Rasterizer {
             t.draw_counts.clear();
             t.bin.clear();
             t.bin_tris.clear();
+            t.queued = false;
             self.stats += std::mem::take(&mut t.stats);
         }
-        for (q, n) in self.queries.iter_mut().zip(counts) {
-            if q.result.is_none() {
-                q.counts = n;
-                q.result = Some(match q.mode {
-                    QueryMode::Count => n.passed,
-                    QueryMode::Any => (n.passed > 0) as u64,
-                });
-            }
+        self.dirty.clear();
+        for (q, n) in self.queries[first..].iter_mut().zip(counts) {
+            q.counts = n;
+            q.result = Some(match q.mode {
+                QueryMode::Count => n.passed,
+                QueryMode::Any => (n.passed > 0) as u64,
+            });
         }
+        self.resolved = self.queries.len();
     }
 
     /// The result of a query, flushing first if it has not run yet.
@@ -464,6 +538,16 @@ impl Rasterizer {
         f
     }
 
+    /// Appends work to a tile's bin, remembering the tile for the next flush.
+    fn bin(&mut self, tile: usize, item: u32) {
+        let t = &mut self.tiles[tile];
+        if !t.queued {
+            t.queued = true;
+            self.dirty.push(tile as u32);
+        }
+        t.bin.push(item);
+    }
+
     fn push_triangle(&mut self, tri: [ClipVertex; 3], cull_back: bool, shade: Option<Shading>) {
         self.stats.triangles += 1;
         if tri.iter().any(|v| !v.pos.is_finite()) {
@@ -489,7 +573,7 @@ impl Rasterizer {
                             0
                         };
                         for tile in tiles_of(&st, self.tiles_x) {
-                            self.tiles[tile].bin.push(index);
+                            self.bin(tile, index);
                             self.tiles[tile].bin_tris.push(st);
                         }
                     }
