@@ -399,7 +399,7 @@ impl Rasterizer {
         for b in boxes {
             for c in b.corners() {
                 let p = self.view_proj * c.extend(1.0);
-                if !(p.w > 0.0 && p.z >= 0.0) || !p.is_finite() {
+                if !(p.w > 0.0 && p.z >= 0.0 && p.is_finite()) {
                     return false;
                 }
                 let ndc = glam::Vec2::new(p.x, p.y) / p.w;
