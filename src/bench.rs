@@ -175,19 +175,32 @@ pub fn device() -> crate::Result<Value> {
     let city = scenes::load("city", Scale::Default, 1)?;
     let cam = city.path("city/street")?.camera(0);
     let mut r = Rasterizer::new(1024, 768, Channels { ids: true, gbuffer: false });
-    let (raster_s, _) = median(|| {
-        crate::render::render_all(&mut r, &city, &cam, 0);
-        r.stats().written
-    });
     let mut d =
         SimDevice::new(&city.scene, CostProfile::zero("bench"), 1024, 768, Channels { ids: true, gbuffer: false });
-    let (device_s, _) = median(|| {
+    // Alternate the two, so a noisy neighbour slows both alike; medians of 11 pairs.
+    let (mut raster, mut device) = (vec![], vec![]);
+    for _ in 0..12 {
+        let t = Instant::now();
+        r.begin_frame(cam.view(), cam.projection(1024.0 / 768.0));
+        for (id, o) in city.scene.objects.iter().enumerate() {
+            r.draw(&o.mesh, &o.transform(0), None, id as u32, o.material, true);
+        }
+        std::hint::black_box(r.stats().written);
+        raster.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
         d.begin_frame(&cam, 0);
         for o in 0..city.scene.objects.len() as u32 {
             d.draw(o);
         }
-        d.end_frame().draw_calls
-    });
+        std::hint::black_box(d.end_frame().draw_calls);
+        device.push(t.elapsed().as_secs_f64());
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.remove(0);
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (raster_s, device_s) = (med(&mut raster), med(&mut device));
     Ok(json!({
         "machine": machine(),
         "threads": rayon::current_num_threads(),

@@ -113,12 +113,13 @@ impl<'a> SimDevice<'a> {
         self.cpu
     }
 
-    fn cpu_event(&mut self, kind: &'static str, detail: String, dur: f64) {
+    /// Advances the CPU clock; the event's detail is only formatted when recording.
+    fn cpu_event(&mut self, kind: &'static str, detail: impl FnOnce() -> String, dur: f64) {
         if self.record && dur > 0.0 {
             self.timeline.events.push(Event {
                 lane: Lane::Cpu,
                 kind,
-                detail,
+                detail: detail(),
                 start_us: self.cpu - self.frame_start,
                 dur_us: dur,
             });
@@ -139,7 +140,7 @@ impl<'a> SimDevice<'a> {
         }
         self.state = Some(to);
         self.stats.state_changes += 1;
-        let detail = match to {
+        let detail = move || match to {
             RenderState::Query => "query".to_string(),
             RenderState::Shade(m) => format!("material {m}"),
         };
@@ -163,19 +164,14 @@ impl<'a> SimDevice<'a> {
                     let frag = (c.covered as f64 * p.gpu_fragment_ns
                         + c.passed as f64 * p.gpu_shaded_fragment_ns * shader)
                         * 1e-3;
-                    (submit, fixed + frag, "draw", object.to_string())
+                    (submit, fixed + frag, "draw", Some(object as usize))
                 }
                 Pending::Query { index, submit } => {
                     let c = self.raster.query_counts(self.queries[index].raster);
                     self.stats.query_fragments += c.covered;
-                    (
-                        submit,
-                        p.gpu_query_us + c.covered as f64 * p.gpu_query_fragment_ns * 1e-3,
-                        "query",
-                        index.to_string(),
-                    )
+                    (submit, p.gpu_query_us + c.covered as f64 * p.gpu_query_fragment_ns * 1e-3, "query", Some(index))
                 }
-                Pending::State { submit } => (submit, p.gpu_state_change_us, "state", String::new()),
+                Pending::State { submit } => (submit, p.gpu_state_change_us, "state", None),
             };
             let start = self.gpu.max(submit);
             if self.record {
@@ -193,7 +189,7 @@ impl<'a> SimDevice<'a> {
                     self.timeline.events.push(Event {
                         lane: Lane::Gpu,
                         kind,
-                        detail: detail.clone(),
+                        detail: detail.map_or(String::new(), |d| d.to_string()),
                         start_us: start - self.frame_start,
                         dur_us: dur,
                     });
@@ -247,7 +243,7 @@ impl Device for SimDevice<'_> {
             }
         };
         self.switch_state(RenderState::Shade(material));
-        self.cpu_event("draw", object.to_string(), self.profile.cpu_draw_us);
+        self.cpu_event("draw", || object.to_string(), self.profile.cpu_draw_us);
         let model = o.transform(self.frame);
         let prev = o.is_dynamic().then(|| o.previous_transform(self.frame));
         let draw = self.raster.draw(&o.mesh, &model, prev.as_ref(), object, o.material, true);
@@ -261,7 +257,7 @@ impl Device for SimDevice<'_> {
     fn issue_query(&mut self, boxes: &[Aabb]) -> QueryHandle {
         self.switch_state(RenderState::Query);
         let index = self.queries.len();
-        self.cpu_event("query", index.to_string(), self.profile.cpu_query_us);
+        self.cpu_event("query", || index.to_string(), self.profile.cpu_query_us);
         let raster = self.raster.query(boxes, QueryMode::Count);
         if boxes.len() > 1 {
             self.stats.multi_queries += 1;
@@ -277,7 +273,7 @@ impl Device for SimDevice<'_> {
     fn poll(&mut self, q: QueryHandle) -> Option<u64> {
         let i = q.0 as usize;
         self.stats.polls += 1;
-        self.cpu_event("poll", i.to_string(), self.profile.cpu_poll_us);
+        self.cpu_event("poll", || i.to_string(), self.profile.cpu_poll_us);
         let state = *self.queries.get(i)?;
         // Fragment costs only delay completion: if even the fixed costs put the result
         // in the future, it is not available and the rasterizer need not run yet.
@@ -293,7 +289,7 @@ impl Device for SimDevice<'_> {
             return 0;
         }
         self.stats.polls += 1;
-        self.cpu_event("wait", i.to_string(), self.profile.cpu_poll_us);
+        self.cpu_event("wait", || i.to_string(), self.profile.cpu_poll_us);
         let at = self.available_at(i);
         if at > self.cpu {
             let stall = at - self.cpu;
@@ -323,7 +319,7 @@ impl Device for SimDevice<'_> {
                 ("sort", self.profile.cpu_sort_item_ns)
             }
         };
-        self.cpu_event(kind, count.to_string(), count as f64 * ns * 1e-3);
+        self.cpu_event(kind, || count.to_string(), count as f64 * ns * 1e-3);
     }
 
     fn end_frame(&mut self) -> FrameStats {
