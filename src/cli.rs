@@ -227,9 +227,14 @@ pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Scenes { scale, seed } => {
             let scale = Scale::parse(&scale)?;
-            println!(
+            crate::say!(
                 "{:<11} {:>11} {:>8} {:>8} {:>10} {:>9}  description",
-                "scene", "triangles", "objects", "dynamic", "bvh_nodes", "bvh_ms"
+                "scene",
+                "triangles",
+                "objects",
+                "dynamic",
+                "bvh_nodes",
+                "bvh_ms"
             );
             for (name, about) in scenes::SCENES {
                 let s = scenes::load(name, scale, seed)?;
@@ -237,7 +242,7 @@ pub fn run(command: Command) -> Result<()> {
                 let h = crate::build_hierarchy(&s.scene, 0, HierarchyParams::default());
                 let ms = t.elapsed().as_secs_f64() * 1e3;
                 let dynamic = s.scene.objects.iter().filter(|o| o.is_dynamic()).count();
-                println!(
+                crate::say!(
                     "{:<11} {:>11} {:>8} {:>8} {:>10} {:>9.1}  {about}",
                     name,
                     s.scene.triangle_count(),
@@ -251,7 +256,7 @@ pub fn run(command: Command) -> Result<()> {
         }
         Command::SceneInfo(args) => {
             let s = args.load()?;
-            println!(
+            crate::say!(
                 "{}",
                 serde_json::to_string_pretty(&scene_info(&s)).map_err(|e| Error::new("scene-info", e.to_string()))?
             );
@@ -261,7 +266,7 @@ pub fn run(command: Command) -> Result<()> {
             let s = scene.load()?;
             let dir = out.map(|o| OutDir::create(&o, force)).transpose()?;
             for p in &s.paths {
-                println!("{:<20} {:>6} frames  {} keys", p.name, p.frames, p.keys.len());
+                crate::say!("{:<20} {:>6} frames  {} keys", p.name, p.frames, p.keys.len());
                 if let Some(d) = &dir {
                     d.write(&format!("{}.path", p.name.replace('/', "_")), p.to_text())?;
                 }
@@ -277,13 +282,13 @@ pub fn run(command: Command) -> Result<()> {
             let mut r = vislab_raster::Rasterizer::new(width, height, channels);
             let f = crate::render::render_all(&mut r, &s, &cam, frame);
             write_frame(&dir, &f, &s.scene.materials)?;
-            println!("wrote color.png, ids.png, depth.exr, gbuffer.exr to {}", dir.root().display());
+            crate::say!("wrote color.png, ids.png, depth.exr, gbuffer.exr to {}", dir.root().display());
             Ok(())
         }
         Command::Bench { what, threads, only } => {
             if what == "device" {
                 let v = crate::bench::device()?;
-                println!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
+                crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
                 return Ok(());
             }
             if what != "raster" {
@@ -295,7 +300,7 @@ pub fn run(command: Command) -> Result<()> {
                 None => vec![1, 2],
             };
             let v = crate::bench::raster(&threads, &only)?;
-            println!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
+            crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
             Ok(())
         }
         Command::Trace { scene, path, frame, script, algorithm, profile, width, height, out, force } => {
@@ -350,7 +355,7 @@ pub fn run(command: Command) -> Result<()> {
             let results: Vec<_> = results.iter().map(|(q, r)| json!({"query": q, "result": r})).collect();
             let summary = json!({"scene": s.scene.name, "path": path, "frame": frame, "profile": profile.name, "stats": frame_stats_json(&stats), "results": results});
             dir.write_json("summary.json", &summary)?;
-            println!("frame {:.4} ms (CPU busy {:.4}, stall {:.4}; GPU busy {:.4}, idle {:.4}); wrote trace.json, timeline.png, summary.json to {}", stats.frame_ms, stats.cpu_busy_ms, stats.cpu_stall_ms, stats.gpu_busy_ms, stats.gpu_idle_ms, dir.root().display());
+            crate::say!("frame {:.4} ms (CPU busy {:.4}, stall {:.4}; GPU busy {:.4}, idle {:.4}); wrote trace.json, timeline.png, summary.json to {}", stats.frame_ms, stats.cpu_busy_ms, stats.cpu_stall_ms, stats.gpu_busy_ms, stats.gpu_idle_ms, dir.root().display());
             Ok(())
         }
         Command::Cull {
@@ -410,10 +415,10 @@ pub fn run(command: Command) -> Result<()> {
                 let name = crate::golden::view_name(path, frame);
                 if bless {
                     crate::golden::bless(&dir, scene, path, frame)?;
-                    println!("blessed {}", dir.join(&name).display());
+                    crate::say!("blessed {}", dir.join(&name).display());
                 } else {
                     let c = crate::golden::compare(&dir, &dir.join("diff"), scene, path, frame)?;
-                    println!(
+                    crate::say!(
                         "{name}: depth {:.4}% colour {:.4}% ids {:.4}% differing{}",
                         100.0 * c.depth_differing,
                         100.0 * c.colour_differing,

@@ -49,13 +49,21 @@ pub fn run_all(
     write_main_charts(out, &label, names, &rows)?;
     let table = reproduction(names, &rows);
     out.write_json("reproduction.json", &table)?;
-    println!(
+    crate::say!(
         "{:<8} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>12} {:>6}",
-        "algo", "mean_ms", "p95_ms", "max_ms", "queries", "wasted", "states", "triangles", "wrong"
+        "algo",
+        "mean_ms",
+        "p95_ms",
+        "max_ms",
+        "queries",
+        "wasted",
+        "states",
+        "triangles",
+        "wrong"
     );
     for (n, r) in names.iter().zip(&rows) {
         let s = algorithm_summary(r);
-        println!(
+        crate::say!(
             "{:<8} {:>10.3} {:>10.3} {:>10.3} {:>9.1} {:>9.1} {:>9.1} {:>12.0} {:>6}",
             n,
             s["mean_frame_ms"].as_f64().unwrap_or(0.0),
@@ -69,7 +77,7 @@ pub fn run_all(
         );
     }
     for claim in table["claims"].as_array().into_iter().flatten() {
-        println!(
+        crate::say!(
             "{}: {} ({})",
             claim["claim"].as_str().unwrap_or(""),
             claim["measured"].as_str().unwrap_or(""),
@@ -83,7 +91,7 @@ pub fn run_all(
     if studies {
         run_studies(out, setup, study_frames)?;
     }
-    println!("wrote summary.json, frames.csv, reproduction.json and charts to {}", out.root().display());
+    crate::say!("wrote summary.json, frames.csv, reproduction.json and charts to {}", out.root().display());
     Ok(())
 }
 

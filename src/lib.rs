@@ -6,6 +6,18 @@
 //! The rasterizer lives in `vislab-raster`, the culling algorithms in `vislab-culling`,
 //! ambient occlusion in `vislab-ao`.
 
+/// Prints a line to stdout; when stdout is a closed pipe (`vislab scenes | head`), the
+/// program ends quietly instead of panicking.
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
 pub mod bench;
 pub mod charts;
 pub mod cli;

@@ -45,7 +45,7 @@ Simulated times come from the cost model of the named profile (virtual clocks), 
         plan.scale.name()
     );
     let index = out.write("index.html", page)?;
-    println!("report written to {}", index.display());
+    crate::say!("report written to {}", index.display());
     Ok(())
 }
 
