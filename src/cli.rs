@@ -23,6 +23,9 @@ Start with `vislab report`, which runs the default experiments and writes out/re
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Refuse resolutions whose frame buffers would need more than this many MiB.
+    #[arg(long, global = true, default_value_t = 4096)]
+    pub max_memory_mb: u64,
 }
 
 #[derive(Subcommand, Debug)]
@@ -185,11 +188,25 @@ pub struct SceneArgs {
     /// Seed of the procedural generator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Accept scenes above the triangle limit (20M triangles).
+    #[arg(long)]
+    pub allow_large: bool,
 }
+
+/// Scenes larger than this need `--allow-large`.
+pub const TRIANGLE_LIMIT: usize = 20_000_000;
 
 impl SceneArgs {
     pub fn load(&self) -> Result<LoadedScene> {
-        scenes::load(&self.scene, Scale::parse(&self.scale)?, self.seed)
+        let s = scenes::load(&self.scene, Scale::parse(&self.scale)?, self.seed)?;
+        let n = s.scene.triangle_count();
+        if n > TRIANGLE_LIMIT && !self.allow_large {
+            return Err(Error::new(
+                format!("--scene {}", self.scene),
+                format!("{n} triangles, over the limit of {TRIANGLE_LIMIT} (pass --allow-large to go on)"),
+            ));
+        }
+        Ok(s)
     }
 }
 
@@ -214,7 +231,7 @@ pub fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(cli.command) {
+    match run(cli.command, cli.max_memory_mb << 20) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("vislab: error: {e}");
@@ -223,7 +240,7 @@ pub fn main() -> ExitCode {
     }
 }
 
-pub fn run(command: Command) -> Result<()> {
+pub fn run(command: Command, memory_limit: u64) -> Result<()> {
     match command {
         Command::Scenes { scale, seed } => {
             let scale = Scale::parse(&scale)?;
@@ -275,7 +292,7 @@ pub fn run(command: Command) -> Result<()> {
         }
         Command::Render { scene, path, frame, width, height, out, force } => {
             let channels = vislab_raster::Channels { ids: true, gbuffer: true };
-            crate::render::check_resolution(width, height, channels, crate::render::DEFAULT_MEMORY_LIMIT)?;
+            crate::render::check_resolution(width, height, channels, memory_limit)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
             let dir = OutDir::create(&out, force)?;
@@ -306,7 +323,7 @@ pub fn run(command: Command) -> Result<()> {
         Command::Trace { scene, path, frame, script, algorithm, profile, width, height, out, force } => {
             use vislab_raster::device::{Device, SimDevice};
             let channels = vislab_raster::Channels::default();
-            crate::render::check_resolution(width, height, channels, crate::render::DEFAULT_MEMORY_LIMIT)?;
+            crate::render::check_resolution(width, height, channels, memory_limit)?;
             let profile = crate::profiles::load(&profile)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
@@ -384,7 +401,7 @@ pub fn run(command: Command) -> Result<()> {
                 width,
                 height,
                 vislab_raster::Channels { ids: true, gbuffer: false },
-                crate::render::DEFAULT_MEMORY_LIMIT,
+                memory_limit,
             )?;
             let specs = algorithms
                 .iter()

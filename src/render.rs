@@ -6,9 +6,6 @@ use crate::scenes::LoadedScene;
 use crate::walkthrough::CameraPath;
 use vislab_raster::{Camera, Channels, Frame, Rasterizer};
 
-/// Largest frame buffer memory a command allocates without being asked for more.
-pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
-
 /// Checks a resolution before any buffer is allocated.
 pub fn check_resolution(width: u32, height: u32, channels: Channels, limit: u64) -> Result<()> {
     if width == 0 || height == 0 {
@@ -21,7 +18,11 @@ pub fn check_resolution(width: u32, height: u32, channels: Channels, limit: u64)
     if bytes > limit {
         return Err(Error::new(
             format!("--width {width} --height {height}"),
-            format!("buffers would take {} MiB, over the limit of {} MiB", bytes >> 20, limit >> 20),
+            format!(
+                "buffers would take {} MiB, over the limit of {} MiB (raise it with --max-memory-mb)",
+                bytes >> 20,
+                limit >> 20
+            ),
         ));
     }
     Ok(())

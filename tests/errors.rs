@@ -1,0 +1,173 @@
+//! Every CLI error: one line on stderr naming the input and the problem, exit code 2.
+//! One table, one row per case.
+
+use std::process::Command;
+
+#[test]
+fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("vislab-errors-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let bad_obj = write("bad.obj", b"v 0 0 0\nv 1 0 0\nf 1 2 9\n");
+    let bad_profile = write("bad.toml", b"cpu_draw_us = lots\n");
+    let short_profile = write("short.toml", b"cpu_draw_us = 1\n");
+    let bad_path = write("bad.path", b"frames 10\nkey 0 0 0 1 1\n");
+    let script = write("s.script", b"draw 0\n");
+    let bad_script = write("bad.script", b"teleport\n");
+    let taken = dir.join("taken");
+    std::fs::create_dir_all(&taken).unwrap();
+    std::fs::write(taken.join("mine.txt"), "keep").unwrap();
+    let out = dir.join("out").to_str().unwrap().to_string();
+    let taken = taken.to_str().unwrap().to_string();
+    let city = ["--scene", "city", "--scale", "tiny"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["scene-info", "--scene", "atlantis"], "--scene atlantis: unknown scene"),
+        (vec!["scene-info", "--scene", "city", "--scale", "gigantic"], "--scale gigantic: unknown scale"),
+        (vec!["scene-info", "--scene", &bad_obj], "bad.obj:3: face: vertex index 9 out of range"),
+        (
+            vec!["render", city[0], city[1], city[2], city[3], "--path", "moon", "--out", &out],
+            "--path moon: unknown path",
+        ),
+        (
+            vec!["render", city[0], city[1], city[2], city[3], "--path", &bad_path, "--out", &out],
+            "bad.path:2: key takes six finite numbers",
+        ),
+        (
+            vec!["render", city[0], city[1], city[2], city[3], "--path", "street", "--frame", "999", "--out", &out],
+            "--frame 999: path city/street has frames 0..48",
+        ),
+        (
+            vec!["render", city[0], city[1], city[2], city[3], "--path", "street", "--width", "0", "--out", &out],
+            "width and height must be at least 1",
+        ),
+        (
+            vec![
+                "render",
+                city[0],
+                city[1],
+                city[2],
+                city[3],
+                "--path",
+                "street",
+                "--width",
+                "16384",
+                "--height",
+                "16384",
+                "--max-memory-mb",
+                "64",
+                "--out",
+                &out,
+            ],
+            "over the limit of 64 MiB",
+        ),
+        (
+            vec!["render", city[0], city[1], city[2], city[3], "--path", "street", "--out", &taken],
+            "not empty and was not written by vislab",
+        ),
+        (
+            vec![
+                "trace",
+                city[0],
+                city[1],
+                city[2],
+                city[3],
+                "--path",
+                "street",
+                "--script",
+                &script,
+                "--profile",
+                &bad_profile,
+                "--out",
+                &out,
+            ],
+            "bad.toml:1: field 'cpu_draw_us': 'lots' is not a number",
+        ),
+        (
+            vec![
+                "trace",
+                city[0],
+                city[1],
+                city[2],
+                city[3],
+                "--path",
+                "street",
+                "--script",
+                &script,
+                "--profile",
+                &short_profile,
+                "--out",
+                &out,
+            ],
+            "field 'cpu_query_us' is missing",
+        ),
+        (
+            vec![
+                "trace",
+                city[0],
+                city[1],
+                city[2],
+                city[3],
+                "--path",
+                "street",
+                "--script",
+                &bad_script,
+                "--out",
+                &out,
+            ],
+            "bad.script:1: cannot read 'teleport'",
+        ),
+        (
+            vec!["trace", city[0], city[1], city[2], city[3], "--path", "street", "--out", &out],
+            "give exactly one of --script FILE and --algorithm NAME",
+        ),
+        (
+            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--batch", "0", "--out", &out],
+            "--batch 0: batch size must be at least 1",
+        ),
+        (
+            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--threshold", "-5", "--out", &out],
+            "unexpected argument '-5'",
+        ),
+        (
+            vec![
+                "cull",
+                city[0],
+                city[1],
+                city[2],
+                city[3],
+                "--path",
+                "street",
+                "--algorithms",
+                "chc,magic",
+                "--out",
+                &out,
+            ],
+            "--algorithms magic: unknown algorithm",
+        ),
+        (
+            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--chcpp-off", "ZZ", "--out", &out],
+            "--chcpp-off ZZ: unknown component",
+        ),
+        (vec!["bench", "teapot"], "bench teapot: unknown benchmark"),
+        (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),
+        (vec!["launch"], "unrecognized subcommand 'launch'"),
+    ];
+    for (args, expect) in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_vislab")).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
+        assert!(err.starts_with("vislab: error: ") && err.contains(expect), "{args:?}: expected '{expect}' in: {err}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(dir.join("taken").join("mine.txt")).unwrap(),
+        "keep",
+        "a refused folder was touched"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
