@@ -149,3 +149,28 @@ fn with_nothing_occluded_chcpp_stays_within_five_percent_of_vfc() {
     assert!(mean(1) <= 1.05 * mean(0), "CHC++ {:.4} ms against VFC {:.4} ms", mean(1), mean(0));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
+
+    /// Property: on random camera paths through the tiny city, conservative CHC++ draws
+    /// every visible leaf (a superset of the visible set) on every frame.
+    #[test]
+    fn conservative_chcpp_draws_a_superset_of_the_visible_leaves(keys in proptest::collection::vec((0.0f32..300.0, 1.0f32..80.0, 0.0f32..300.0, 0.0f32..300.0, 0.0f32..300.0), 2..5)) {
+        let s = scenes::load("city", Scale::Tiny, 1).unwrap();
+        let path = vislab::walkthrough::CameraPath {
+            name: "random".into(),
+            frames: 24,
+            fov_deg: 60.0,
+            near: 0.1,
+            far: 1000.0,
+            keys: keys.iter().map(|&(x, y, z, tx, tz)| vislab::walkthrough::Key { eye: glam::Vec3::new(x, y, z), target: glam::Vec3::new(tx + 0.5, 1.0, tz + 0.5) }).collect(),
+        };
+        let setup = Setup { path, scene: &s, profile: vislab::profiles::load("gf8800").unwrap(), width: 96, height: 72, frames: 24, shader_mode: ShaderMode::Materials, hierarchy: HierarchyParams::default() };
+        let rows = run(&setup, &[Algorithm::parse("chcpp", &[], 0, 50).unwrap()], None, &indicatif::ProgressBar::hidden()).unwrap().0;
+        for (f, r) in rows[0].iter().enumerate() {
+            proptest::prop_assert_eq!(r.false_negative_leaves, 0, "frame {}", f);
+            proptest::prop_assert_eq!(r.wrong_pixels, 0, "frame {}", f);
+        }
+    }
+}

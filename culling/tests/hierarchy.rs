@@ -144,3 +144,15 @@ fn dynamic_rebuild_keeps_classifications() {
     let some_visible = h.dynamic_nodes().any(|n| h.objects_of(n).iter().any(|&o| visible(o)));
     assert!(some_visible);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    /// Property: the invariants hold for any object set and triangle limit.
+    #[test]
+    fn invariants_hold_for_any_scene(n in 0usize..600, seed in 0u64..u64::MAX, limit in 0u64..10_000) {
+        let (boxes, tris, dynamic) = random_boxes(n, seed);
+        let h = ObjectHierarchy::build(&boxes, &tris, &dynamic, HierarchyParams { leaf_triangles: limit, ..Default::default() });
+        check_invariants(&h, &boxes, &tris);
+    }
+}

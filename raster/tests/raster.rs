@@ -344,3 +344,15 @@ fn any_mode_agrees_with_count_mode() {
     assert_eq!(res[4], res[2], "a multi-query counts its boxes together");
     assert!(r.stats().hiz_rejects > 0, "the hidden box should be rejected by hierarchical z");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 24, ..Default::default() })]
+
+    /// Property: on any random stream of draws and queries, every query count and the
+    /// final depth equal the per-pixel reference's.
+    #[test]
+    fn query_counts_match_the_reference_on_any_stream(seed in 1000u64..u64::MAX) {
+        let (got, expect, _) = random_stream(seed, 2);
+        proptest::prop_assert_eq!(got, expect);
+    }
+}
