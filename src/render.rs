@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 use crate::scenes::LoadedScene;
 use crate::walkthrough::CameraPath;
-use vislab_raster::{Camera, Channels, Frame, Rasterizer};
+use vislab_raster::{Camera, Channels, DrawCall, Frame, Rasterizer};
 
 /// Checks a resolution before any buffer is allocated.
 pub fn check_resolution(width: u32, height: u32, channels: Channels, limit: u64) -> Result<()> {
@@ -50,14 +50,15 @@ pub fn render_visible_set(
 ) -> Frame {
     let aspect = r.width() as f32 / r.height() as f32;
     r.begin_frame(camera.view(), camera.projection(aspect));
-    for (id, o) in s.scene.objects.iter().enumerate() {
-        if frustum.classify(&o.bounds(frame)) == vislab_raster::Containment::Outside {
-            continue;
-        }
-        let model = o.transform(frame);
-        let prev = o.is_dynamic().then(|| o.previous_transform(frame));
-        r.draw(&o.mesh, &model, prev.as_ref(), id as u32, o.material, true);
-    }
+    let calls: Vec<_> = s
+        .scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| frustum.classify(&o.bounds(frame)) != vislab_raster::Containment::Outside)
+        .map(|(id, o)| draw_call(o, id, frame))
+        .collect();
+    r.draw_many(&calls, true);
     r.frame()
 }
 
@@ -65,10 +66,18 @@ pub fn render_visible_set(
 pub fn render_all(r: &mut Rasterizer, s: &LoadedScene, camera: &Camera, frame: u32) -> Frame {
     let aspect = r.width() as f32 / r.height() as f32;
     r.begin_frame(camera.view(), camera.projection(aspect));
-    for (id, o) in s.scene.objects.iter().enumerate() {
-        let model = o.transform(frame);
-        let prev = o.is_dynamic().then(|| o.previous_transform(frame));
-        r.draw(&o.mesh, &model, prev.as_ref(), id as u32, o.material, true);
-    }
+    let calls: Vec<_> = s.scene.objects.iter().enumerate().map(|(id, o)| draw_call(o, id, frame)).collect();
+    r.draw_many(&calls, true);
     r.frame()
+}
+
+/// The draw call of object `id` at `frame`.
+fn draw_call(o: &vislab_raster::Object, id: usize, frame: u32) -> DrawCall<'_> {
+    DrawCall {
+        mesh: &o.mesh,
+        model: o.transform(frame),
+        previous: o.is_dynamic().then(|| o.previous_transform(frame)),
+        object: id as u32,
+        material: o.material,
+    }
 }

@@ -24,5 +24,7 @@ pub mod span;
 
 pub use aabb::Aabb;
 pub use camera::{Camera, Containment, Frustum};
-pub use rasterizer::{Channels, Frame, QueryId, QueryMode, RasterStats, Rasterizer, NO_OBJECT, TILE};
+pub use rasterizer::{
+    Channels, Counts, DrawCall, DrawId, Frame, QueryId, QueryMode, RasterStats, Rasterizer, NO_OBJECT, TILE,
+};
 pub use scene::{Animation, Material, Mesh, Motion, Object, Scene, FPS};

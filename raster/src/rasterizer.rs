@@ -157,11 +157,9 @@ pub struct Rasterizer {
     /// Tiles with work for the next flush.
     dirty: Vec<u32>,
     draws: Vec<Counts>,
-    current_draw: u32,
     stats: RasterStats,
-    clip_scratch: Vec<ClipVertex>,
-    verts: Vec<ClipVertex>,
-    outcodes: Vec<u8>,
+    scratch: SetupScratch,
+    set_up: SetUp,
 }
 
 /// A finished frame's buffers, row-major from the top-left pixel.
@@ -228,11 +226,9 @@ impl Rasterizer {
             resolved: 0,
             dirty: Vec::new(),
             draws: Vec::new(),
-            current_draw: 0,
             stats: RasterStats::default(),
-            clip_scratch: Vec::new(),
-            verts: Vec::new(),
-            outcodes: Vec::new(),
+            scratch: SetupScratch::default(),
+            set_up: SetUp::default(),
         }
     }
 
@@ -299,45 +295,64 @@ impl Rasterizer {
     ) -> DrawId {
         let draw = DrawId(self.draws.len() as u32);
         self.draws.push(Counts::default());
-        self.current_draw = draw.0;
-        let mvp = self.view_proj * *model;
-        let attrs = self.channels.gbuffer;
-        self.verts.clear();
-        self.verts.extend(mesh.positions.iter().map(|&p| {
-            let motion = match previous_model {
-                Some(prev) if attrs => prev.transform_point3(p) - model.transform_point3(p),
-                _ => Vec3::ZERO,
-            };
-            ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
-        }));
-        let verts = std::mem::take(&mut self.verts);
-        let mut outcodes = std::mem::take(&mut self.outcodes);
-        outcodes.clear();
-        outcodes.extend(verts.iter().map(|v| outcode(v.pos)));
-        for t in &mesh.triangles {
-            if t.iter().any(|&i| i as usize >= verts.len()) {
-                self.stats.nan_triangles += 1;
-                continue;
-            }
-            // All three corners beyond one frustum plane: no sample can be covered.
-            if t.iter().fold(0x3f, |acc, &i| acc & outcodes[i as usize]) != 0 {
-                self.stats.triangles += 1;
-                continue;
-            }
-            let tri = t.map(|i| verts[i as usize]);
-            let normal = if attrs {
-                let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
-                (b - a).cross(c - a).normalize_or_zero()
-            } else {
-                Vec3::ZERO
-            };
-            let shade =
-                Shading { object, material, normal, planes: AttrPlanes::default(), dynamic: previous_model.is_some() };
-            self.push_triangle([tri[0], tri[1], tri[2]], cull_back, Some(shade));
-        }
-        self.verts = verts;
-        self.outcodes = outcodes;
+        let call = DrawCall { mesh, model: *model, previous: previous_model.copied(), object, material };
+        let mut out = std::mem::take(&mut self.set_up);
+        setup_draw(&self.context(cull_back), &call, draw.0, &mut self.scratch, &mut out);
+        self.distribute(&mut out);
+        self.set_up = out;
         draw
+    }
+
+    /// Records many draws at once, in order; their triangles are set up in parallel
+    /// (the result is the same as drawing them one by one, on any thread count).
+    pub fn draw_many(&mut self, calls: &[DrawCall<'_>], cull_back: bool) -> Vec<DrawId> {
+        let base = self.draws.len() as u32;
+        self.draws.extend(calls.iter().map(|_| Counts::default()));
+        let ctx = self.context(cull_back);
+        let chunks: Vec<SetUp> = calls
+            .par_chunks(32)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let (mut scratch, mut out) = (SetupScratch::default(), SetUp::default());
+                for (i, call) in chunk.iter().enumerate() {
+                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, &mut scratch, &mut out);
+                }
+                out
+            })
+            .collect();
+        for mut out in chunks {
+            self.distribute(&mut out);
+        }
+        (base..base + calls.len() as u32).map(DrawId).collect()
+    }
+
+    fn context(&self, cull_back: bool) -> SetupContext {
+        SetupContext {
+            view_proj: self.view_proj,
+            width: self.width,
+            height: self.height,
+            gbuffer: self.channels.gbuffer,
+            cull_back,
+        }
+    }
+
+    /// Bins set-up triangles into the tiles, in order.
+    fn distribute(&mut self, out: &mut SetUp) {
+        for (st, shade) in out.tris.drain(..) {
+            // Only the G-buffer path reads per-triangle shading data.
+            let index = match shade {
+                Some(s) if self.channels.gbuffer => {
+                    self.shading.push(s);
+                    self.shading.len() as u32 - 1
+                }
+                _ => 0,
+            };
+            for tile in tiles_of(&st, self.tiles_x) {
+                self.bin(tile, index);
+                self.tiles[tile].bin_tris.push(st);
+            }
+        }
+        self.stats += std::mem::take(&mut out.stats);
     }
 
     /// What a draw call did (flushes if needed).
@@ -548,50 +563,13 @@ impl Rasterizer {
         t.bin.push(item);
     }
 
-    fn push_triangle(&mut self, tri: [ClipVertex; 3], cull_back: bool, shade: Option<Shading>) {
-        self.stats.triangles += 1;
-        if tri.iter().any(|v| !v.pos.is_finite()) {
-            self.stats.nan_triangles += 1;
-            return;
-        }
-        let g = guard(self.width, self.height);
-        let mut poly = std::mem::take(&mut self.clip_scratch);
-        clip_triangle(tri, g, &mut poly);
-        for k in 1..poly.len().saturating_sub(1) {
-            let attrs = shade.is_some() && self.channels.gbuffer;
-            match setup([&poly[0], &poly[k], &poly[k + 1]], self.width, self.height, cull_back, attrs) {
-                Ok((mut st, planes)) => match shade {
-                    Some(mut s) => {
-                        st.object = s.object;
-                        st.draw = self.current_draw;
-                        // Only the G-buffer path reads per-triangle shading data.
-                        let index = if self.channels.gbuffer {
-                            s.planes = planes;
-                            self.shading.push(s);
-                            self.shading.len() as u32 - 1
-                        } else {
-                            0
-                        };
-                        for tile in tiles_of(&st, self.tiles_x) {
-                            self.bin(tile, index);
-                            self.tiles[tile].bin_tris.push(st);
-                        }
-                    }
-                    None => self.query_tris.push(st),
-                },
-                Err(Rejected::BackFacing) => self.stats.culled_triangles += 1,
-                Err(Rejected::Degenerate | Rejected::Offscreen) => {}
-            }
-        }
-        self.clip_scratch = poly;
-    }
-
     fn push_query_triangle(&mut self, tri: [ClipVertex; 3]) {
-        let before = self.stats;
-        self.push_triangle(tri, true, None);
         // Query boxes do not count as drawn triangles.
-        self.stats.triangles = before.triangles;
-        self.stats.culled_triangles = before.culled_triangles;
+        let mut uncounted = RasterStats::default();
+        let ctx = SetupContext { gbuffer: false, ..self.context(true) };
+        let mut poly = std::mem::take(&mut self.scratch.poly);
+        setup_triangle(&ctx, tri, &mut poly, &mut uncounted, |st, _| self.query_tris.push(st));
+        self.scratch.poly = poly;
     }
 }
 
@@ -667,6 +645,112 @@ impl Iterator for Rows<'_> {
             return Some((py, lo as i32, span, (hi - lo) as usize));
         }
         None
+    }
+}
+
+/// One draw call for [`Rasterizer::draw_many`].
+#[derive(Clone, Copy, Debug)]
+pub struct DrawCall<'a> {
+    pub mesh: &'a Mesh,
+    pub model: Mat4,
+    /// The previous frame's transform of a dynamic object (motion vectors).
+    pub previous: Option<Mat4>,
+    pub object: u32,
+    pub material: u32,
+}
+
+/// What triangle setup needs of the rasterizer, shared by setup threads.
+#[derive(Clone, Copy, Debug)]
+struct SetupContext {
+    view_proj: Mat4,
+    width: u32,
+    height: u32,
+    gbuffer: bool,
+    cull_back: bool,
+}
+
+/// Reused buffers of one setup thread.
+#[derive(Default)]
+struct SetupScratch {
+    verts: Vec<ClipVertex>,
+    outcodes: Vec<u8>,
+    poly: Vec<ClipVertex>,
+}
+
+/// Triangles set up from draw calls, waiting to be binned.
+#[derive(Default)]
+struct SetUp {
+    tris: Vec<(ScreenTri, Option<Shading>)>,
+    stats: RasterStats,
+}
+
+/// Transforms a draw call's vertices and sets up its triangles into `out`.
+fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut SetupScratch, out: &mut SetUp) {
+    let (mesh, model) = (call.mesh, call.model);
+    let mvp = ctx.view_proj * model;
+    scratch.verts.clear();
+    scratch.verts.extend(mesh.positions.iter().map(|&p| {
+        let motion = match call.previous {
+            Some(prev) if ctx.gbuffer => prev.transform_point3(p) - model.transform_point3(p),
+            _ => Vec3::ZERO,
+        };
+        ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
+    }));
+    scratch.outcodes.clear();
+    scratch.outcodes.extend(scratch.verts.iter().map(|v| outcode(v.pos)));
+    for t in &mesh.triangles {
+        if t.iter().any(|&i| i as usize >= scratch.verts.len()) {
+            out.stats.nan_triangles += 1;
+            continue;
+        }
+        // All three corners beyond one frustum plane: no sample can be covered.
+        if t.iter().fold(0x3f, |acc, &i| acc & scratch.outcodes[i as usize]) != 0 {
+            out.stats.triangles += 1;
+            continue;
+        }
+        let tri = t.map(|i| scratch.verts[i as usize]);
+        let normal = if ctx.gbuffer {
+            let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
+            (b - a).cross(c - a).normalize_or_zero()
+        } else {
+            Vec3::ZERO
+        };
+        let shade = Shading {
+            object: call.object,
+            material: call.material,
+            normal,
+            planes: AttrPlanes::default(),
+            dynamic: call.previous.is_some(),
+        };
+        let tris = &mut out.tris;
+        setup_triangle(ctx, tri, &mut scratch.poly, &mut out.stats, |mut st, planes| {
+            st.object = call.object;
+            st.draw = draw;
+            tris.push((st, Some(Shading { planes, ..shade })));
+        });
+    }
+}
+
+/// Clips and sets up one triangle, handing each resulting screen triangle to `emit`.
+fn setup_triangle(
+    ctx: &SetupContext,
+    tri: [ClipVertex; 3],
+    poly: &mut Vec<ClipVertex>,
+    stats: &mut RasterStats,
+    mut emit: impl FnMut(ScreenTri, AttrPlanes),
+) {
+    stats.triangles += 1;
+    if tri.iter().any(|v| !v.pos.is_finite()) {
+        stats.nan_triangles += 1;
+        return;
+    }
+    clip_triangle(tri, guard(ctx.width, ctx.height), poly);
+    for k in 1..poly.len().saturating_sub(1) {
+        match setup([&poly[0], &poly[k], &poly[k + 1]], ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
+            Ok((st, planes)) => emit(st, planes),
+            Err(Rejected::BackFacing) => stats.culled_triangles += 1,
+            Err(Rejected::Degenerate | Rejected::Offscreen) => {}
+        }
     }
 }
 
