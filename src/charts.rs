@@ -76,15 +76,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
     root.fill(&WHITE)?;
     match chart {
         Chart::Line { title, x_label, y_label, series } => {
-            let pts = series.iter().flat_map(|s| s.points.iter().copied());
-            let (xr, yr) = ranges(pts);
-            let mut c = ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 24))
-                .margin(16)
-                .x_label_area_size(48)
-                .y_label_area_size(72)
-                .build_cartesian_2d(xr, yr)?;
-            c.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+            let (xr, yr) = ranges(series.iter().flat_map(|s| s.points.iter().copied()));
+            let mut c = axes(root, title, x_label, y_label, xr, yr)?;
             for (i, s) in series.iter().enumerate() {
                 let color = Palette99::pick(i).to_rgba();
                 c.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2)))?
@@ -99,13 +92,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
         }
         Chart::Scatter { title, x_label, y_label, points } => {
             let (xr, yr) = ranges(points.iter().map(|p| (p.1, p.2)));
-            let mut c = ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 24))
-                .margin(16)
-                .x_label_area_size(48)
-                .y_label_area_size(72)
-                .build_cartesian_2d(xr, yr)?;
-            c.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+            let mut c = axes(root, title, x_label, y_label, xr, yr)?;
             c.draw_series(points.iter().enumerate().map(|(i, (label, x, y))| {
                 EmptyElement::at((*x, *y))
                     + Circle::new((0, 0), 5, Palette99::pick(i).filled())
@@ -136,6 +123,28 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
         }
     }
     Ok(())
+}
+
+type Axes<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// A titled chart area with labelled axes over the given ranges.
+fn axes<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    xr: std::ops::Range<f64>,
+    yr: std::ops::Range<f64>,
+) -> std::result::Result<Axes<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut c = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d(xr, yr)?;
+    c.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+    Ok(c)
 }
 
 /// Axis ranges around points, padded, never empty.

@@ -80,15 +80,9 @@ impl Culler for Chc {
                 query_queue.pop_front();
                 let visible = pixels > self.params.threshold;
                 report.queries.push(QueryRecord { nodes: vec![n], visible });
-                self.vis.note_result(n, visible, was_visible, frame);
-                if visible {
-                    if !was_visible {
-                        self.vis.next_test[n as usize] = frame + self.params.assumed_visible_frames + 1;
-                        self.traverse(input, n, &mut distance_queue, device, &mut report);
-                    }
-                    self.vis.pull_up(h, n);
-                } else {
-                    self.vis.visible[n as usize] = false;
+                if self.vis.apply_result(h, n, visible, was_visible, frame) {
+                    self.vis.next_test[n as usize] = frame + self.params.assumed_visible_frames + 1;
+                    self.traverse(input, n, &mut distance_queue, device, &mut report);
                 }
             }
             let Some((n, _)) = distance_queue.pop() else { continue };

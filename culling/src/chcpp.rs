@@ -260,15 +260,9 @@ impl ChcPlusPlus {
         }
         for (n, was_visible) in p.nodes {
             self.p_keep.record(self.vis.persistence(n, frame), visible == was_visible);
-            self.vis.note_result(n, visible, was_visible, frame);
-            if visible {
-                if !was_visible {
-                    self.schedule_first_test(n, frame);
-                    self.traverse_node(input, n, false, q, device);
-                }
-                self.vis.pull_up(h, n);
-            } else {
-                self.vis.visible[n as usize] = false;
+            if self.vis.apply_result(h, n, visible, was_visible, frame) {
+                self.schedule_first_test(n, frame);
+                self.traverse_node(input, n, false, q, device);
             }
         }
     }

@@ -121,14 +121,8 @@ impl Culler for Nohc {
                 query_queue.pop_front();
                 let visible = pixels > self.threshold;
                 report.queries.push(QueryRecord { nodes: vec![n], visible });
-                self.vis.note_result(n, visible, was_visible, frame);
-                if visible {
-                    if !was_visible {
-                        self.traverse(input, n, &mut distance_queue, &mut c_scr, device, &mut report);
-                    }
-                    self.vis.pull_up(h, n);
-                } else {
-                    self.vis.visible[n as usize] = false;
+                if self.vis.apply_result(h, n, visible, was_visible, frame) {
+                    self.traverse(input, n, &mut distance_queue, &mut c_scr, device, &mut report);
                 }
             }
             let Some((n, _)) = distance_queue.pop() else { continue };

@@ -87,6 +87,27 @@ impl NodeVisibility {
         }
     }
 
+    /// Applies one node's query result (the single-node part of thesis fig. 4.7
+    /// `HandleReturnedQuery`): a visible node is pulled up, an invisible one stays
+    /// invisible. Returns whether the node turned visible, so its subtree must be
+    /// traversed now.
+    pub fn apply_result(
+        &mut self,
+        h: &ObjectHierarchy,
+        node: NodeId,
+        visible: bool,
+        was_visible: bool,
+        frame: u32,
+    ) -> bool {
+        self.note_result(node, visible, was_visible, frame);
+        if visible {
+            self.pull_up(h, node);
+        } else {
+            self.visible[node as usize] = false;
+        }
+        visible && !was_visible
+    }
+
     /// Marks the node and its ancestors visible (CHC's `PullUpVisibility`).
     pub fn pull_up(&mut self, h: &ObjectHierarchy, node: NodeId) {
         let mut n = Some(node);
