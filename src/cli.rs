@@ -57,16 +57,13 @@ pub enum Command {
         /// Walkthrough name (see `vislab paths`) or a path file.
         #[arg(long)]
         path: String,
+        /// Frame of the walkthrough (0-based).
         #[arg(long, default_value_t = 0)]
         frame: u32,
-        #[arg(long, default_value_t = 1024)]
-        width: u32,
-        #[arg(long, default_value_t = 768)]
-        height: u32,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        size: SizeArgs,
+        #[command(flatten)]
+        output: OutArgs,
     },
     /// Benchmarks printed as JSON: `raster` (rasterizer workloads), `device` (the
     /// simulated device's bookkeeping against plain rasterization).
@@ -89,6 +86,7 @@ pub enum Command {
         /// Walkthrough name (see `vislab paths`) or a path file.
         #[arg(long)]
         path: String,
+        /// Frame of the walkthrough (0-based).
         #[arg(long, default_value_t = 0)]
         frame: u32,
         /// The command script (or use --algorithm).
@@ -101,14 +99,10 @@ pub enum Command {
         /// Cost profile: gf8800, modern-desktop, tiler-mobile, or a profile file.
         #[arg(long, default_value = "gf8800")]
         profile: String,
-        #[arg(long, default_value_t = 1024)]
-        width: u32,
-        #[arg(long, default_value_t = 768)]
-        height: u32,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        size: SizeArgs,
+        #[command(flatten)]
+        output: OutArgs,
     },
     /// Online occlusion culling on the simulated device: every algorithm over one
     /// walkthrough, frame by frame, with ground truth. Writes summary.json, frames.csv and
@@ -135,10 +129,8 @@ pub enum Command {
         /// CHC++ batch size b for previously invisible nodes (table 4.2: 50).
         #[arg(long, default_value_t = 50)]
         batch: usize,
-        #[arg(long, default_value_t = 1024)]
-        width: u32,
-        #[arg(long, default_value_t = 768)]
-        height: u32,
+        #[command(flatten)]
+        size: SizeArgs,
         /// Run only the first N frames of the walkthrough.
         #[arg(long)]
         frames: Option<u32>,
@@ -148,10 +140,8 @@ pub enum Command {
         studies: bool,
         #[arg(long, default_value_t = 200)]
         study_frames: u32,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        output: OutArgs,
     },
     /// Compare the golden images in golden/ with fresh renders; --bless rewrites them.
     Golden {
@@ -174,6 +164,34 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+}
+
+/// Image size of the commands that render.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct SizeArgs {
+    /// Width in pixels.
+    #[arg(long, default_value_t = 1024)]
+    pub width: u32,
+    /// Height in pixels.
+    #[arg(long, default_value_t = 768)]
+    pub height: u32,
+}
+
+/// The output folder of the commands that write files.
+#[derive(Args, Debug, Clone)]
+pub struct OutArgs {
+    /// Output folder; nothing is written outside it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write into a non-empty folder that vislab did not create.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl OutArgs {
+    pub fn create(&self) -> Result<OutDir> {
+        OutDir::create(&self.out, self.force)
+    }
 }
 
 /// The scene options every command that takes a scene shares.
@@ -290,12 +308,12 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             }
             Ok(())
         }
-        Command::Render { scene, path, frame, width, height, out, force } => {
+        Command::Render { scene, path, frame, size: SizeArgs { width, height }, output } => {
             let channels = vislab_raster::Channels { ids: true, gbuffer: true };
             crate::render::check_resolution(width, height, channels, memory_limit)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
-            let dir = OutDir::create(&out, force)?;
+            let dir = output.create()?;
             let mut r = vislab_raster::Rasterizer::new(width, height, channels);
             let f = crate::render::render_all(&mut r, &s, &cam, frame);
             write_frame(&dir, &f, &s.scene.materials)?;
@@ -320,7 +338,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
             Ok(())
         }
-        Command::Trace { scene, path, frame, script, algorithm, profile, width, height, out, force } => {
+        Command::Trace { scene, path, frame, script, algorithm, profile, size: SizeArgs { width, height }, output } => {
             use vislab_raster::device::{Device, SimDevice};
             let channels = vislab_raster::Channels::default();
             crate::render::check_resolution(width, height, channels, memory_limit)?;
@@ -360,7 +378,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                     ))
                 }
             };
-            let dir = OutDir::create(&out, force)?;
+            let dir = output.create()?;
             dir.write("trace.json", timeline.to_chrome_trace())?;
             let what = algorithm.as_deref().unwrap_or("script");
             crate::gantt::save(
@@ -383,13 +401,11 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             chcpp_off,
             threshold,
             batch,
-            width,
-            height,
+            size: SizeArgs { width, height },
             frames,
             studies,
             study_frames,
-            out,
-            force,
+            output,
         } => {
             if batch == 0 {
                 return Err(Error::new("--batch 0", "batch size must be at least 1"));
@@ -413,7 +429,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             if frames == Some(0) {
                 return Err(Error::new("--frames 0", "frame count must be at least 1"));
             }
-            let dir = OutDir::create(&out, force)?;
+            let dir = output.create()?;
             let setup = crate::cull::Setup {
                 scene: &s,
                 frames: frames.unwrap_or(walk.frames),
