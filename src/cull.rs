@@ -163,7 +163,13 @@ pub fn run(
                     wasted_queries: wasted(&report, &hierarchy, &setup.profile),
                     rendered_leaves: report.rendered_leaves.len() as u64,
                     visible_leaves: visible_count,
-                    false_negative_leaves: ground_truth::false_negatives(&visible, &report.rendered_leaves),
+                    false_negative_leaves: ground_truth::false_negatives(
+                        &hierarchy,
+                        &report.rendered_leaves,
+                        &gt.ids,
+                        &depth,
+                        &gt.depth,
+                    ),
                     false_positive_leaves: ground_truth::false_positives(&visible, &report.rendered_leaves),
                     wrong_pixels: ground_truth::wrong_pixels(&depth, &gt.depth),
                 };
