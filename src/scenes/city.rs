@@ -120,24 +120,14 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
             })
             .collect();
     let rooftop = path("city/rooftop", frames, far, &rooftop_keys);
-    // Swift 180° turns at a crossing: the target swings round a circle and back.
+    // Swift 180° turns at a crossing: the target swings half round a circle and back,
+    // a quarter turn every six frames (15° per frame, 180° in 0.4 s), whatever the length.
     let (cx, cz) = (sx, STREET * 0.5 + PITCH);
     let ring = |a: f32| [cx + 10.0 * a.cos(), 1.7, cz + 10.0 * a.sin()];
-    let pi = std::f32::consts::PI;
-    let turns = path(
-        "city/turns",
-        frames,
-        far,
-        &[
-            ([cx, 1.7, cz], ring(0.0)),
-            ([cx, 1.7, cz], ring(0.5 * pi)),
-            ([cx, 1.7, cz], ring(pi)),
-            ([cx, 1.7, cz], ring(0.5 * pi)),
-            ([cx, 1.7, cz], ring(0.0)),
-            ([cx, 1.7, cz], ring(-0.5 * pi)),
-            ([cx, 1.7, cz], ring(-pi)),
-        ],
-    );
+    let quarter = std::f32::consts::FRAC_PI_2;
+    let swing = [0.0, quarter, 2.0 * quarter, quarter];
+    let keys: Vec<_> = (0..(frames / 6).max(2) as usize).map(|k| ([cx, 1.7, cz], ring(swing[k % 4]))).collect();
+    let turns = path("city/turns", frames, far, &keys);
     (b.finish(), vec![street, rooftop, turns])
 }
 
