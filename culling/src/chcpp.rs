@@ -302,7 +302,9 @@ impl ChcPlusPlus {
             render: vec![],
             report: FrameReport::default(),
         };
+        // DistanceQueue.push(Root)
         q.distance.push(h, input.camera.position, h.root(), false);
+        // while !DistanceQueue.Empty() || !QueryQueue.Empty()
         while !q.distance.is_empty() || !q.query.is_empty() {
             // while !QueryQueue.Empty() && (DistanceQueue.Empty() || FirstQueryFinished)
             while !q.query.is_empty() {
@@ -323,6 +325,7 @@ impl ChcPlusPlus {
                         self.issue_query(input, vec![(n, true)], &mut q, device);
                     }
                 }
+                // N = QueryQueue.Pop(); HandleReturnedQuery(N)
                 let Some(p) = q.query.pop_front() else { break };
                 let pixels = match result {
                     Some(pixels) => pixels,
@@ -333,9 +336,11 @@ impl ChcPlusPlus {
                 };
                 self.handle_returned_query(input, p, pixels, &mut q, device);
             }
+            // else if !DistanceQueue.Empty(): N = DistanceQueue.DeQueue()
             if let Some((n, inherited)) = q.distance.pop() {
                 visit(device);
                 let keep_old = c.frustum_handling && (inherited || self.vis.previously_frustum_culled(n, frame));
+                // if InsideViewFrustum(N) (else: frustum culled, 4.3.5)
                 if !in_frustum(input, n) {
                     if !c.frustum_handling {
                         self.vis.visible[n as usize] = false;
@@ -349,8 +354,11 @@ impl ChcPlusPlus {
                         self.vis.pull_up(h, n);
                         self.traverse_node(input, n, keep_old, &mut q, device);
                     } else if !was_visible {
+                        // if !WasVisible(N): QueryPreviouslyInvisibleNode(N)
                         self.query_previously_invisible_node(input, n, &mut q, device);
                     } else {
+                        // if N.IsLeaf(): if QueryReasonable(N) v-queue.push(N)
+                        // else PullUpVisibility(N); then TraverseNode(N)
                         if h.is_leaf(n) {
                             if self.query_reasonable(n, frame) {
                                 if c.batching {
@@ -365,17 +373,18 @@ impl ChcPlusPlus {
                         self.traverse_node(input, n, keep_old, &mut q, device);
                     }
                 }
+                // if DistanceQueue.Empty(): issue remaining query batch
                 if q.distance.is_empty() {
-                    // Issue the remaining query batch.
                     self.issue_multi_queries(input, &mut q, device);
                 }
             }
         }
-        // Remaining queries for previously visible nodes, as one batch.
+        // while !v-queue.empty(): remaining previously visible node queries, one batch
         Self::flush_render_queue(input, &mut q, device);
         while let Some(n) = q.v_queue.pop_front() {
             self.issue_query(input, vec![(n, true)], &mut q, device);
         }
+        // while !QueryQueue.empty(): N = QueryQueue.pop(); HandleReturnedQuery(N)
         while let Some(p) = q.query.pop_front() {
             let pixels = device.wait(p.query);
             self.handle_returned_query(input, p, pixels, &mut q, device);
