@@ -143,6 +143,29 @@ pub enum Command {
         #[command(flatten)]
         output: OutArgs,
     },
+    /// Teaching views of one frame as single images, each with a two-line caption:
+    /// `classification` (CHC and CHC++ node classification and CHC++'s multi-query
+    /// groups, thesis fig. 2.16 and 4.2) or `timelines` (CPU/GPU timelines of every
+    /// algorithm, stalls red, GPU starvation grey).
+    Explain {
+        /// classification or timelines.
+        view: String,
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Walkthrough name (see `vislab paths`) or a path file.
+        #[arg(long)]
+        path: String,
+        /// Frame of the walkthrough (0-based); the algorithms run up to it.
+        #[arg(long, default_value_t = 0)]
+        frame: u32,
+        /// Cost profile: gf8800, modern-desktop, tiler-mobile, or a profile file.
+        #[arg(long, default_value = "gf8800")]
+        profile: String,
+        #[command(flatten)]
+        size: SizeArgs,
+        #[command(flatten)]
+        output: OutArgs,
+    },
     /// Compare the golden images in golden/ with fresh renders; --bless rewrites them.
     Golden {
         /// Rewrite the golden files from fresh renders (review the images before committing).
@@ -441,6 +464,36 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 hierarchy: vislab_culling::HierarchyParams::default(),
             };
             crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
+        }
+        Command::Explain { view, scene, path, frame, profile, size: SizeArgs { width, height }, output } => {
+            if view != "classification" && view != "timelines" {
+                return Err(Error::new(
+                    format!("explain {view}"),
+                    "unknown view (expected classification or timelines)",
+                ));
+            }
+            crate::render::check_resolution(
+                width,
+                height,
+                vislab_raster::Channels { ids: true, gbuffer: true },
+                memory_limit,
+            )?;
+            let profile = crate::profiles::load(&profile)?;
+            let s = scene.load()?;
+            let walk = s.path(&path)?;
+            crate::render::camera_at(&walk, frame)?;
+            let dir = output.create()?;
+            let setup = crate::cull::Setup {
+                scene: &s,
+                path: walk,
+                profile,
+                width,
+                height,
+                frames: frame + 1,
+                shader_mode: vislab_raster::device::ShaderMode::Materials,
+                hierarchy: vislab_culling::HierarchyParams::default(),
+            };
+            crate::explain::write_view(&dir, &setup, &view, frame)
         }
         Command::Golden { bless, dir } => {
             let mut failed = vec![];

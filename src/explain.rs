@@ -85,3 +85,37 @@ pub fn classification(
     let p = out.path(&format!("{name}.png"))?;
     images::write_png(&p, width, height, &pixels).map_err(|e| Error::new(p.display().to_string(), e))
 }
+
+/// `vislab explain VIEW`: writes the view's images and `captions.txt`, and prints the
+/// captions.
+pub fn write_view(out: &OutDir, setup: &crate::cull::Setup<'_>, view: &str, frame: u32) -> Result<()> {
+    use crate::cull::{trace_algorithm, Algorithm};
+    let mut captions = String::new();
+    if view == "classification" {
+        let mut reports = vec![];
+        let names: Vec<String> = ["chc", "chcpp"].iter().map(|s| s.to_string()).collect();
+        for n in &names {
+            reports.push(trace_algorithm(setup, &Algorithm::parse(n, &[], 0, 50)?, frame)?.2);
+        }
+        crate::cull_studies::classification_images(out, setup, &names, &reports, frame)?;
+        captions += "classification_chc.png, classification_chcpp.png: boxes whose query said hidden are green, said visible (wasted) red, leaves drawn unqueried blue.\n\
+Compare how many queries each algorithm spends, and where: CHC queries every hidden node, CHC++ covers hidden regions with few multi-queries.\n\
+multiqueries_chcpp.png: one colour per CHC++ multi-query.\nEach colour is one occlusion query over many previously invisible nodes (thesis fig. 4.2 right).\n";
+    } else {
+        for n in ["vfc", "sw", "chc", "chcpp", "nohc", "opt"] {
+            let (stats, timeline, _) = trace_algorithm(setup, &Algorithm::parse(n, &[], 0, 50)?, frame)?;
+            crate::gantt::save(
+                out,
+                &format!("timeline_{n}"),
+                &format!("{} frame {frame}, {n}: {:.2} ms", setup.path.name, stats.frame_ms),
+                &timeline,
+            )?;
+            out.write(&format!("trace_{n}.json"), timeline.to_chrome_trace())?;
+        }
+        captions += "timeline_<algorithm>.png: the frame's CPU (top) and GPU (bottom) work in simulated time; red is the CPU stalled on a query, grey the GPU starved.\n\
+Compare stop-and-wait's stalls, CHC's state changes (violet) between queries and draws, and CHC++'s few batches; trace_<algorithm>.json opens in Perfetto.\n";
+    }
+    out.write("captions.txt", &captions)?;
+    crate::say!("{captions}wrote {} to {}", view, out.root().display());
+    Ok(())
+}

@@ -195,3 +195,61 @@ fn cull_rejects_bad_parameters() {
         assert!(err.contains(expect) && err.lines().count() == 1, "{args:?}: {err}");
     }
 }
+
+#[test]
+fn explain_writes_the_teaching_views_with_captions() {
+    for (view, files) in [
+        ("classification", &["classification_chc.png", "classification_chcpp.png", "multiqueries_chcpp.png"][..]),
+        ("timelines", &["timeline_chc.png", "timeline_chcpp.png", "trace_sw.json"]),
+    ] {
+        let dir = temp(&format!("explain-{view}"));
+        let out = vislab(
+            &[
+                "explain",
+                view,
+                "--scene",
+                "city",
+                "--scale",
+                "tiny",
+                "--path",
+                "street",
+                "--frame",
+                "10",
+                "--width",
+                "160",
+                "--height",
+                "120",
+                "--out",
+                dir.to_str().unwrap(),
+                "--force",
+            ],
+            None,
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        for f in files {
+            let bytes = std::fs::read(dir.join(f)).unwrap_or_else(|_| panic!("{view}: {f} missing"));
+            assert!(bytes.len() > 100, "{view}: {f} is empty");
+        }
+        let captions = std::fs::read_to_string(dir.join("captions.txt")).unwrap();
+        assert!(captions.lines().count() >= 2, "{view}: captions need two lines");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    let out = vislab(
+        &[
+            "explain",
+            "holograms",
+            "--scene",
+            "city",
+            "--scale",
+            "tiny",
+            "--path",
+            "street",
+            "--out",
+            "/tmp/never-written",
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("explain holograms: unknown view"));
+    assert!(!std::path::Path::new("/tmp/never-written").exists(), "an error must not create the output folder");
+}
