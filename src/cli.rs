@@ -333,7 +333,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
         }
         Command::Render { scene, path, frame, size: SizeArgs { width, height }, output } => {
             let channels = vislab_raster::Channels { ids: true, gbuffer: true };
-            crate::render::check_resolution(width, height, channels, memory_limit)?;
+            crate::render::check_resolution(width, height, channels, 1, memory_limit)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
             let dir = output.create()?;
@@ -364,7 +364,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
         Command::Trace { scene, path, frame, script, algorithm, profile, size: SizeArgs { width, height }, output } => {
             use vislab_raster::device::{Device, SimDevice};
             let channels = vislab_raster::Channels::default();
-            crate::render::check_resolution(width, height, channels, memory_limit)?;
+            crate::render::check_resolution(width, height, channels, 1, memory_limit)?;
             let profile = crate::profiles::load(&profile)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
@@ -436,10 +436,13 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             if algorithms.is_empty() {
                 return Err(Error::new("--algorithms", "name at least one algorithm"));
             }
+            // Every algorithm has its own device, plus the ground-truth render.
+            let copies = algorithms.len() as u64 + 1;
             crate::render::check_resolution(
                 width,
                 height,
                 vislab_raster::Channels { ids: true, gbuffer: false },
+                copies,
                 memory_limit,
             )?;
             let specs = algorithms
@@ -476,6 +479,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 width,
                 height,
                 vislab_raster::Channels { ids: true, gbuffer: true },
+                1,
                 memory_limit,
             )?;
             let profile = crate::profiles::load(&profile)?;

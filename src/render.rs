@@ -6,20 +6,20 @@ use crate::scenes::LoadedScene;
 use crate::walkthrough::CameraPath;
 use vislab_raster::{Camera, Channels, DrawCall, Frame, Rasterizer};
 
-/// Checks a resolution before any buffer is allocated.
-pub fn check_resolution(width: u32, height: u32, channels: Channels, limit: u64) -> Result<()> {
+/// Checks a resolution before any buffer is allocated, for `copies` frame buffers.
+pub fn check_resolution(width: u32, height: u32, channels: Channels, copies: u64, limit: u64) -> Result<()> {
     if width == 0 || height == 0 {
         return Err(Error::new(format!("--width {width} --height {height}"), "width and height must be at least 1"));
     }
     if width > 16384 || height > 16384 {
         return Err(Error::new(format!("--width {width} --height {height}"), "width and height must be at most 16384"));
     }
-    let bytes = Rasterizer::buffer_bytes(width, height, channels);
+    let bytes = Rasterizer::buffer_bytes(width, height, channels) * copies.max(1);
     if bytes > limit {
         return Err(Error::new(
             format!("--width {width} --height {height}"),
             format!(
-                "buffers would take {} MiB, over the limit of {} MiB (raise it with --max-memory-mb)",
+                "{copies} frame buffer(s) would take {} MiB, over the limit of {} MiB (raise it with --max-memory-mb)",
                 bytes >> 20,
                 limit >> 20
             ),
