@@ -320,10 +320,51 @@ impl Rasterizer {
                 out
             })
             .collect();
-        for mut out in chunks {
-            self.distribute(&mut out);
+        if self.channels.gbuffer {
+            for mut out in chunks {
+                self.distribute(&mut out);
+            }
+        } else {
+            self.distribute_bands(chunks);
         }
         (base..base + calls.len() as u32).map(DrawId).collect()
+    }
+
+    /// Bins set-up triangles in parallel over horizontal bands of tiles: each band takes,
+    /// in order, the triangles that reach it, so every tile's bin is the same as binning
+    /// one triangle after the other (depth and id draws; the G-buffer keeps `distribute`).
+    fn distribute_bands(&mut self, chunks: Vec<SetUp>) {
+        let tiles_x = self.tiles_x as usize;
+        let rows = self.tiles.len() / tiles_x;
+        let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
+        self.tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
+            let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
+            for out in &chunks {
+                for (st, _) in &out.tris {
+                    let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
+                    if ty1 < row0 || ty0 >= row1 {
+                        continue;
+                    }
+                    let (tx0, tx1) = ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
+                    for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
+                        for tx in tx0..=tx1 {
+                            let t = &mut band[(ty - row0) as usize * tiles_x + tx];
+                            t.bin.push(0);
+                            t.bin_tris.push(*st);
+                        }
+                    }
+                }
+            }
+        });
+        for out in &chunks {
+            self.stats += out.stats;
+        }
+        for (i, t) in self.tiles.iter_mut().enumerate() {
+            if !t.queued && !t.bin.is_empty() {
+                t.queued = true;
+                self.dirty.push(i as u32);
+            }
+        }
     }
 
     fn context(&self, cull_back: bool) -> SetupContext {
