@@ -49,11 +49,6 @@ impl Aabb {
         2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
     }
 
-    pub fn volume(&self) -> f32 {
-        let e = self.extent();
-        e.x * e.y * e.z
-    }
-
     pub fn contains_point(&self, p: Vec3) -> bool {
         p.cmpge(self.min).all() && p.cmple(self.max).all()
     }
@@ -61,10 +56,6 @@ impl Aabb {
     /// Whether `o` lies inside this box (boundaries included).
     pub fn contains(&self, o: &Aabb) -> bool {
         o.is_empty() || (o.min.cmpge(self.min).all() && o.max.cmple(self.max).all())
-    }
-
-    pub fn intersects(&self, o: &Aabb) -> bool {
-        self.min.cmple(o.max).all() && o.min.cmple(self.max).all()
     }
 
     /// The eight corners, bit i of the index choosing max on axis i.
@@ -97,7 +88,6 @@ mod tests {
         let b = Aabb::new(Vec3::splat(2.0), Vec3::splat(3.0));
         let u = a.union(&b);
         assert!(u.contains(&a) && u.contains(&b));
-        assert!(!a.intersects(&b));
         assert_eq!(Aabb::EMPTY.union(&a), a);
         assert!(Aabb::EMPTY.is_empty());
         assert_eq!(u.surface_area(), 54.0);

@@ -49,12 +49,6 @@ pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[[u8; 3]]) -> st
     image::save_buffer(path, &raw, width, height, image::ExtendedColorType::Rgb8).map_err(|e| e.to_string())
 }
 
-/// Writes a grey PNG of values in [0, 1].
-pub fn write_grey_png(path: &Path, width: u32, height: u32, values: &[f32]) -> std::result::Result<(), String> {
-    let raw: Vec<u8> = values.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8).collect();
-    image::save_buffer(path, &raw, width, height, image::ExtendedColorType::L8).map_err(|e| e.to_string())
-}
-
 /// Writes named f32 channels (row-major, `width · height` each) as one EXR layer.
 pub fn write_exr(
     path: &Path,

@@ -546,11 +546,6 @@ impl Rasterizer {
         self.queries[q.0 as usize].counts
     }
 
-    /// Whether a query has run (its result is known without flushing).
-    pub fn is_done(&self, q: QueryId) -> bool {
-        self.queries[q.0 as usize].result.is_some()
-    }
-
     /// Counters so far this frame (flushes).
     pub fn stats(&mut self) -> RasterStats {
         self.flush();
