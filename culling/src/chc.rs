@@ -8,12 +8,11 @@
 //! outside the frustum become invisible.
 
 use crate::culler::{
-    eye_near, in_frustum, render_leaf, visit, Culler, DistanceQueue, FrameInput, FrameReport, QueryRecord,
+    eye_near, in_frustum, render_leaf, visit, Culler, DistanceQueue, FrameInput, FrameReport, QueryQueue, QueryRecord,
 };
 use crate::hierarchy::NodeId;
 use crate::visibility::NodeVisibility;
-use std::collections::VecDeque;
-use vislab_raster::device::{Device, QueryHandle};
+use vislab_raster::device::Device;
 
 /// CHC's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,14 +69,11 @@ impl Culler for Chc {
         self.vis.begin_frame(h, frame);
         let mut report = FrameReport::default();
         let mut distance_queue = DistanceQueue::default();
-        let mut query_queue: VecDeque<(NodeId, QueryHandle, bool)> = VecDeque::new();
+        let mut query_queue = QueryQueue::default();
         distance_queue.push(h, input.camera.position, h.root(), false);
         while !distance_queue.is_empty() || !query_queue.is_empty() {
             // Handle returned queries; wait for one only when there is nothing to traverse.
-            while let Some(&(n, q, was_visible)) = query_queue.front() {
-                let result = if distance_queue.is_empty() { Some(device.wait(q)) } else { device.poll(q) };
-                let Some(pixels) = result else { break };
-                query_queue.pop_front();
+            while let Some((n, pixels, was_visible)) = query_queue.next_result(device, distance_queue.is_empty()) {
                 let visible = pixels > self.params.threshold;
                 report.queries.push(QueryRecord { nodes: vec![n], visible });
                 if self.vis.apply_result(h, n, visible, was_visible, frame) {
@@ -87,24 +83,17 @@ impl Culler for Chc {
             }
             let Some((n, _)) = distance_queue.pop() else { continue };
             visit(device);
-            if !in_frustum(input, n) {
-                self.vis.visible[n as usize] = false;
-                self.vis.visit(n, frame, true);
-                continue;
-            }
-            let was_visible = self.vis.was_visible(n, frame, false);
-            self.vis.visit(n, frame, false);
-            self.vis.visible[n as usize] = false; // invisible by default
+            let Some(was_visible) = self.vis.enter(n, frame, in_frustum(input, n)) else { continue };
             if eye_near(input, &h.node(n).bounds) {
                 self.vis.pull_up(h, n);
                 self.traverse(input, n, &mut distance_queue, device, &mut report);
             } else if !was_visible {
-                query_queue.push_back((n, device.issue_query(&[h.node(n).bounds]), false));
+                query_queue.push(n, device.issue_query(&[h.node(n).bounds]), false);
             } else {
                 if h.is_leaf(n) {
                     if frame >= self.vis.next_test[n as usize] {
                         self.vis.next_test[n as usize] = frame + self.params.assumed_visible_frames + 1;
-                        query_queue.push_back((n, device.issue_query(&[h.node(n).bounds]), true));
+                        query_queue.push(n, device.issue_query(&[h.node(n).bounds]), true);
                     } else {
                         self.vis.pull_up(h, n);
                     }

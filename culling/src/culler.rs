@@ -91,6 +91,33 @@ impl DistanceQueue {
     }
 }
 
+/// The query queue of CHC-style traversal: queries in issue order with their node and
+/// whether it was previously visible. The front query is polled while there is other
+/// work, and waited on when there is none.
+#[derive(Default)]
+pub struct QueryQueue {
+    queue: std::collections::VecDeque<(NodeId, vislab_raster::device::QueryHandle, bool)>,
+}
+
+impl QueryQueue {
+    pub fn push(&mut self, node: NodeId, query: vislab_raster::device::QueryHandle, was_visible: bool) {
+        self.queue.push_back((node, query, was_visible));
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.queue.is_empty()
+    }
+
+    /// The front query's node, visible pixels and previous visibility, if its result is
+    /// available — or, with `wait`, once it is.
+    pub fn next_result(&mut self, device: &mut dyn Device, wait: bool) -> Option<(NodeId, u64, bool)> {
+        let &(n, q, was_visible) = self.queue.front()?;
+        let pixels = if wait { device.wait(q) } else { device.poll(q)? };
+        self.queue.pop_front();
+        Some((n, pixels, was_visible))
+    }
+}
+
 /// Distance from `eye` to the box (0 inside).
 pub fn box_distance(b: &Aabb, eye: glam::Vec3) -> f32 {
     (b.min - eye).max(eye - b.max).max(glam::Vec3::ZERO).length()

@@ -19,12 +19,11 @@
 //!   rendered at once and queried, when worth it, for the next frame.
 
 use crate::culler::{
-    eye_near, in_frustum, render_leaf, visit, Culler, DistanceQueue, FrameInput, FrameReport, QueryRecord,
+    eye_near, in_frustum, render_leaf, visit, Culler, DistanceQueue, FrameInput, FrameReport, QueryQueue, QueryRecord,
 };
 use crate::hierarchy::NodeId;
 use crate::visibility::NodeVisibility;
-use std::collections::VecDeque;
-use vislab_raster::device::{CostProfile, Device, QueryHandle};
+use vislab_raster::device::{CostProfile, Device};
 use vislab_raster::Aabb;
 
 pub struct Nohc {
@@ -112,13 +111,10 @@ impl Culler for Nohc {
         let mut report = FrameReport::default();
         let mut c_scr = 0.0;
         let mut distance_queue = DistanceQueue::default();
-        let mut query_queue: VecDeque<(NodeId, QueryHandle, bool)> = VecDeque::new();
+        let mut query_queue = QueryQueue::default();
         distance_queue.push(h, input.camera.position, h.root(), false);
         while !distance_queue.is_empty() || !query_queue.is_empty() {
-            while let Some(&(n, q, was_visible)) = query_queue.front() {
-                let result = if distance_queue.is_empty() { Some(device.wait(q)) } else { device.poll(q) };
-                let Some(pixels) = result else { break };
-                query_queue.pop_front();
+            while let Some((n, pixels, was_visible)) = query_queue.next_result(device, distance_queue.is_empty()) {
                 let visible = pixels > self.threshold;
                 report.queries.push(QueryRecord { nodes: vec![n], visible });
                 if self.vis.apply_result(h, n, visible, was_visible, frame) {
@@ -127,18 +123,11 @@ impl Culler for Nohc {
             }
             let Some((n, _)) = distance_queue.pop() else { continue };
             visit(device);
-            if !in_frustum(input, n) {
-                self.vis.visible[n as usize] = false;
-                self.vis.visit(n, frame, true);
-                continue;
-            }
-            let was_visible = self.vis.was_visible(n, frame, false);
-            self.vis.visit(n, frame, false);
-            self.vis.visible[n as usize] = false;
+            let Some(was_visible) = self.vis.enter(n, frame, in_frustum(input, n)) else { continue };
             let near = eye_near(input, &h.node(n).bounds);
             if !was_visible {
                 if !near && self.query_feasible(input, n, c_scr, false) {
-                    query_queue.push_back((n, device.issue_query(&[h.node(n).bounds]), false));
+                    query_queue.push(n, device.issue_query(&[h.node(n).bounds]), false);
                 } else {
                     self.vis.pull_up(h, n);
                     self.traverse(input, n, &mut distance_queue, &mut c_scr, device, &mut report);
@@ -146,7 +135,7 @@ impl Culler for Nohc {
             } else {
                 if h.is_leaf(n) {
                     if !near && self.query_feasible(input, n, c_scr, true) {
-                        query_queue.push_back((n, device.issue_query(&[h.node(n).bounds]), true));
+                        query_queue.push(n, device.issue_query(&[h.node(n).bounds]), true);
                     } else {
                         self.vis.pull_up(h, n);
                     }

@@ -74,6 +74,21 @@ impl NodeVisibility {
         self.frustum_culled[node as usize] = frustum_culled;
     }
 
+    /// CHC's visit of a dequeued node: a node outside the frustum becomes invisible and
+    /// `None` is returned; otherwise the node is invisible by default (pulled up later)
+    /// and its previous visibility is returned.
+    pub fn enter(&mut self, node: NodeId, frame: u32, in_frustum: bool) -> Option<bool> {
+        if !in_frustum {
+            self.visible[node as usize] = false;
+            self.visit(node, frame, true);
+            return None;
+        }
+        let was_visible = self.was_visible(node, frame, false);
+        self.visit(node, frame, false);
+        self.visible[node as usize] = false;
+        Some(was_visible)
+    }
+
     /// Frames the node has kept its classification.
     pub fn persistence(&self, node: NodeId, frame: u32) -> u32 {
         frame.saturating_sub(self.changed[node as usize])
