@@ -53,13 +53,7 @@ pub enum Command {
     /// Render one frame of a walkthrough without culling: color.png, ids.png, depth.exr, gbuffer.exr.
     Render {
         #[command(flatten)]
-        scene: SceneArgs,
-        /// Walkthrough name (see `vislab paths`) or a path file.
-        #[arg(long)]
-        path: String,
-        /// Frame of the walkthrough (0-based).
-        #[arg(long, default_value_t = 0)]
-        frame: u32,
+        view: ViewArgs,
         #[command(flatten)]
         size: SizeArgs,
         #[command(flatten)]
@@ -82,13 +76,7 @@ pub enum Command {
     /// (Gantt chart), summary.json (frame statistics). Script format: see the README.
     Trace {
         #[command(flatten)]
-        scene: SceneArgs,
-        /// Walkthrough name (see `vislab paths`) or a path file.
-        #[arg(long)]
-        path: String,
-        /// Frame of the walkthrough (0-based).
-        #[arg(long, default_value_t = 0)]
-        frame: u32,
+        view: ViewArgs,
         /// The command script (or use --algorithm).
         #[arg(long)]
         script: Option<PathBuf>,
@@ -148,16 +136,10 @@ pub enum Command {
     /// groups, thesis fig. 2.16 and 4.2) or `timelines` (CPU/GPU timelines of every
     /// algorithm, stalls red, GPU starvation grey).
     Explain {
-        /// classification or timelines.
-        view: String,
+        /// Which teaching view: classification or timelines.
+        what: String,
         #[command(flatten)]
-        scene: SceneArgs,
-        /// Walkthrough name (see `vislab paths`) or a path file.
-        #[arg(long)]
-        path: String,
-        /// Frame of the walkthrough (0-based); the algorithms run up to it.
-        #[arg(long, default_value_t = 0)]
-        frame: u32,
+        view: ViewArgs,
         /// Cost profile: gf8800, modern-desktop, tiler-mobile, or a profile file.
         #[arg(long, default_value = "gf8800")]
         profile: String,
@@ -187,6 +169,19 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+}
+
+/// One frame of a walkthrough of a scene: what render, trace and explain look at.
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Walkthrough name (see `vislab paths`) or a path file.
+    #[arg(long)]
+    pub path: String,
+    /// Frame of the walkthrough (0-based); culling algorithms run up to it.
+    #[arg(long, default_value_t = 0)]
+    pub frame: u32,
 }
 
 /// Image size of the commands that render.
@@ -331,7 +326,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             }
             Ok(())
         }
-        Command::Render { scene, path, frame, size: SizeArgs { width, height }, output } => {
+        Command::Render { view: ViewArgs { scene, path, frame }, size: SizeArgs { width, height }, output } => {
             let channels = vislab_raster::Channels { ids: true, gbuffer: true };
             crate::render::check_resolution(width, height, channels, 1, memory_limit)?;
             let s = scene.load()?;
@@ -361,7 +356,14 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
             Ok(())
         }
-        Command::Trace { scene, path, frame, script, algorithm, profile, size: SizeArgs { width, height }, output } => {
+        Command::Trace {
+            view: ViewArgs { scene, path, frame },
+            script,
+            algorithm,
+            profile,
+            size: SizeArgs { width, height },
+            output,
+        } => {
             use vislab_raster::device::{Device, SimDevice};
             let channels = vislab_raster::Channels::default();
             crate::render::check_resolution(width, height, channels, 1, memory_limit)?;
@@ -468,10 +470,16 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             };
             crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
         }
-        Command::Explain { view, scene, path, frame, profile, size: SizeArgs { width, height }, output } => {
-            if view != "classification" && view != "timelines" {
+        Command::Explain {
+            what,
+            view: ViewArgs { scene, path, frame },
+            profile,
+            size: SizeArgs { width, height },
+            output,
+        } => {
+            if what != "classification" && what != "timelines" {
                 return Err(Error::new(
-                    format!("explain {view}"),
+                    format!("explain {what}"),
                     "unknown view (expected classification or timelines)",
                 ));
             }
@@ -497,7 +505,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 shader_mode: vislab_raster::device::ShaderMode::Materials,
                 hierarchy: vislab_culling::HierarchyParams::default(),
             };
-            crate::explain::write_view(&dir, &setup, &view, frame)
+            crate::explain::write_view(&dir, &setup, &what, frame)
         }
         Command::Golden { bless, dir } => {
             let mut failed = vec![];
