@@ -143,6 +143,7 @@ pub fn run(
         let gt = crate::render::render_visible_set(&mut truth, setup.scene, &camera, frame, &frustum);
         let visible = ground_truth::visible_leaves(&hierarchy, &gt.ids);
         let visible_count = visible.iter().filter(|&&v| v).count() as u64;
+        let leaf_of = ground_truth::leaf_of_objects(&hierarchy);
         let input = FrameInput {
             hierarchy: &hierarchy,
             camera: &camera,
@@ -165,6 +166,7 @@ pub fn run(
                     visible_leaves: visible_count,
                     false_negative_leaves: ground_truth::false_negatives(
                         &hierarchy,
+                        &leaf_of,
                         &report.rendered_leaves,
                         &gt.ids,
                         &depth,

@@ -33,14 +33,27 @@ pub fn wrong_pixels(depth: &[f32], truth: &[f32]) -> u64 {
     depth.iter().zip(truth).filter(|(d, t)| is_wrong(**d, **t)).count() as u64
 }
 
-/// Visible leaves not rendered that own a wrong pixel (see the module documentation).
-pub fn false_negatives(h: &ObjectHierarchy, rendered: &[NodeId], ids: &[u32], depth: &[f32], truth: &[f32]) -> u64 {
+/// The leaf holding each object (`NodeId::MAX` for none).
+pub fn leaf_of_objects(h: &ObjectHierarchy) -> Vec<NodeId> {
     let mut leaf_of = vec![NodeId::MAX; h.objects.len()];
     for l in h.leaves() {
         for &o in h.objects_of(l) {
             leaf_of[o as usize] = l;
         }
     }
+    leaf_of
+}
+
+/// Visible leaves not rendered that own a wrong pixel (see the module documentation);
+/// `leaf_of` is [`leaf_of_objects`] of the frame's hierarchy.
+pub fn false_negatives(
+    h: &ObjectHierarchy,
+    leaf_of: &[NodeId],
+    rendered: &[NodeId],
+    ids: &[u32],
+    depth: &[f32],
+    truth: &[f32],
+) -> u64 {
     let mut drawn = vec![false; h.nodes.len()];
     rendered.iter().for_each(|&l| drawn[l as usize] = true);
     let mut missed = vec![false; h.nodes.len()];
