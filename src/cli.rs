@@ -62,7 +62,7 @@ pub enum Command {
     /// Benchmarks printed as JSON: `raster` (rasterizer workloads), `device` (the
     /// simulated device's bookkeeping against plain rasterization).
     Bench {
-        /// Which benchmark: raster or device.
+        /// Which benchmark: raster, device or ao (thesis table 5.2).
         what: String,
         /// Thread count; both 1 and 2 when not given.
         #[arg(long)]
@@ -131,6 +131,12 @@ pub enum Command {
         #[command(flatten)]
         output: OutArgs,
     },
+    /// Ambient occlusion on the rasterizer's G-buffers: SSAO estimators (Crytek, Fox &
+    /// Compton, Ritschel, HBAO) and temporal SSAO over one walkthrough, against a
+    /// ray-traced and a converged screen-space reference. Writes summary.json, frames.csv,
+    /// sweep.csv, side-by-side images, TSSAO invalidation/convergence maps and charts
+    /// (convergence, flicker, ghosting, speed against accuracy).
+    Ao(Box<crate::ao_cli::AoArgs>),
     /// Teaching views of one frame as single images, each with a two-line caption:
     /// `classification` (CHC and CHC++ node classification and CHC++'s multi-query
     /// groups, thesis fig. 2.16 and 4.2) or `timelines` (CPU/GPU timelines of every
@@ -339,13 +345,31 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             Ok(())
         }
         Command::Bench { what, threads, only } => {
+            if what == "ao" {
+                let n = threads.unwrap_or(2);
+                if n == 0 {
+                    return Err(Error::new("--threads 0", "thread count must be at least 1"));
+                }
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| Error::new("--threads", e.to_string()))?;
+                for k2 in [8, 16] {
+                    let v = pool.install(|| crate::ao_bench::ao(k2))?;
+                    crate::say!(
+                        "{}",
+                        serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?
+                    );
+                }
+                return Ok(());
+            }
             if what == "device" {
                 let v = crate::bench::device()?;
                 crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
                 return Ok(());
             }
             if what != "raster" {
-                return Err(Error::new(format!("bench {what}"), "unknown benchmark (expected raster or device)"));
+                return Err(Error::new(format!("bench {what}"), "unknown benchmark (expected raster, device or ao)"));
             }
             let threads = match threads {
                 Some(0) => return Err(Error::new("--threads 0", "thread count must be at least 1")),
@@ -470,6 +494,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             };
             crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
         }
+        Command::Ao(args) => crate::ao_cli::run(&args, memory_limit),
         Command::Explain {
             what,
             view: ViewArgs { scene, path, frame },

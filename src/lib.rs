@@ -18,6 +18,10 @@ macro_rules! say {
     }};
 }
 
+pub mod ao_bench;
+pub mod ao_cli;
+pub mod ao_experiment;
+pub mod ao_output;
 pub mod bench;
 pub mod charts;
 pub mod cli;
