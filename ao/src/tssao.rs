@@ -139,6 +139,23 @@ struct Cell {
     taps: u32,
 }
 
+/// Largest relative depth difference of a tap that may belong to a continuous surface.
+const CONTINUITY: f32 = 0.5;
+
+/// Eq. 5.8 against the old depth interpolated at the reprojected point: 1/d is affine in
+/// screen space on a plane, so its bilinear interpolation over four taps of one surface is
+/// exact there. This keeps grazing surfaces (whose depth changes by more than ε within
+/// half a pixel) valid; at a discontinuity the interpolation fails the test and each tap
+/// is tested alone. Taps more than [`CONTINUITY`] apart from d_new in relative depth never
+/// count as one surface, so a silhouette cannot pass by a coincidental average.
+fn continuous_surface(old: &GBuffer, taps: &[(usize, f32); 4], d_new: f32, epsilon: f32) -> bool {
+    if taps.iter().any(|&(q, _)| !old.valid[q]) {
+        return false;
+    }
+    let inv: f32 = taps.iter().map(|&(q, w)| w / old.depth[q]).sum();
+    same_surface(d_new, 1.0 / inv, epsilon) && taps.iter().all(|&(q, _)| same_surface(d_new, old.depth[q], CONTINUITY))
+}
+
 /// A bound in pixels on how far from a pixel at depth `d` its samples can land: a point
 /// within the radius projects within R·f/(d − R); everything when the camera is inside.
 fn kernel_reach(g: &GBuffer, k: &Kernel, d: f32) -> f32 {
@@ -217,9 +234,12 @@ impl Tssao {
         if let (Some(h), Some(m)) = (&self.history, to_previous) {
             if let Some((ox, oy, d_new)) = locate(&h.g, g, m, p) {
                 reads += 4;
+                let taps = bilinear_taps(&h.g, ox, oy);
+                let continuous = continuous_surface(&h.g, &taps, d_new, prm.depth_epsilon);
                 let (mut sum_ao, mut sum_n, mut sum_w, mut best) = (0.0, 0.0, 0.0, (0.0, 0usize));
-                for (q, wt) in bilinear_taps(&h.g, ox, oy) {
-                    if wt > 0.0 && h.g.valid[q] && same_surface(d_new, h.g.depth[q], prm.depth_epsilon) {
+                for (q, wt) in taps {
+                    let same = continuous || same_surface(d_new, h.g.depth[q], prm.depth_epsilon);
+                    if wt > 0.0 && h.g.valid[q] && same {
                         sum_ao += wt * h.ao[q];
                         sum_n += wt * h.n[q];
                         sum_w += wt;
