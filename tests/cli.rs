@@ -176,6 +176,66 @@ fn cull_summary_is_identical_across_thread_counts_and_has_the_documented_keys() 
 }
 
 #[test]
+fn ao_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
+    let mut outputs = vec![];
+    for threads in ["1", "2"] {
+        let dir = temp(&format!("ao{threads}"));
+        let out = vislab(
+            &[
+                "ao",
+                "--scene",
+                "cathedral",
+                "--scale",
+                "tiny",
+                "--path",
+                "orbit",
+                "--frames",
+                "9",
+                "--width",
+                "80",
+                "--height",
+                "60",
+                "--reference-every",
+                "4",
+                "--raytrace-spp",
+                "32",
+                "--converged-samples",
+                "128",
+                "--timing",
+                "modeled",
+                "--out",
+                dir.to_str().unwrap(),
+                "--force",
+            ],
+            Some(threads),
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        for f in
+            ["frames.csv", "sweep.csv", "side_by_side_0004.png", "tssao_age_0004.png", "speed_accuracy_raytraced.svg"]
+        {
+            assert!(dir.join(f).is_file(), "{f} missing");
+        }
+        outputs.push(std::fs::read(dir.join("summary.json")).unwrap());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+    assert_eq!(outputs[0], outputs[1], "summary.json differs between 1 and 2 threads");
+    let v: serde_json::Value = serde_json::from_slice(&outputs[0]).unwrap();
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["scene", "path", "width", "height", "frames", "methods"]);
+    let methods: Vec<&str> = v["methods"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(methods, ["ssao-crytek", "ssao-fc", "ssao-ritschel", "hbao", "tssao"]);
+    for m in &methods {
+        let fields: Vec<&str> = v["methods"][m].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        assert_eq!(
+            fields,
+            ["ms_per_frame", "rmse_vs_raytraced", "rmse_vs_converged", "ssim_vs_raytraced", "flicker", "ghost_frames"]
+        );
+        let rmse = v["methods"][m]["rmse_vs_raytraced"].as_f64().unwrap();
+        assert!(rmse > 0.0 && rmse < 0.5, "{m}: {rmse}");
+    }
+}
+
+#[test]
 fn cull_rejects_bad_parameters() {
     for (args, expect) in [
         (&["--algorithms", "magic"][..], "unknown algorithm"),

@@ -25,6 +25,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
     let out = dir.join("out").to_str().unwrap().to_string();
     let taken = taken.to_str().unwrap().to_string();
     let city = ["--scene", "city", "--scale", "tiny"];
+    let cath = ["--scene", "cathedral", "--scale", "tiny"];
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["scene-info", "--scene", "atlantis"], "--scene atlantis: unknown scene"),
         (vec!["scene-info", "--scene", "city", "--scale", "gigantic"], "--scale gigantic: unknown scale"),
@@ -152,6 +153,42 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (
             vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--chcpp-off", "ZZ", "--out", &out],
             "--chcpp-off ZZ: unknown component",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--methods", "ssao,tssao", "--out", &out],
+            "--methods ssao: unknown method",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--blur", "fuzzy", "--out", &out],
+            "--blur fuzzy: unknown blur",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--samples", "0", "--out", &out],
+            "--samples 0: must be at least 1",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--c-rot", "2", "--out", &out],
+            "c_rot must be in [0, 1], got 2",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--radius=-1", "--out", &out],
+            "--radius -1: must be a positive number",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--guard-band", "0.9", "--out", &out],
+            "--guard-band 0.9: must be in [0, 0.5]",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--estimator", "vray", "--out", &out],
+            "--estimator vray: unknown estimator",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--timing", "guess", "--out", &out],
+            "--timing guess: expected measured or modeled",
+        ),
+        (
+            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--k2", "0", "--out", &out],
+            "k1 and k2 must be at least 1",
         ),
         (vec!["bench", "teapot"], "bench teapot: unknown benchmark"),
         (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),
