@@ -156,8 +156,11 @@ pub struct AoResults {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepPoint {
     pub label: String,
+    /// SSAO samples (0 for TSSAO points).
     pub samples: u32,
     pub blur: Blur,
+    /// TSSAO's n_max (TSSAO points only).
+    pub n_max: Option<u32>,
     pub ms: f64,
     pub rmse_vs_raytraced: f64,
     pub rmse_vs_converged: f64,
@@ -165,6 +168,8 @@ pub struct SweepPoint {
 
 /// Sample counts and blurs of the speed-accuracy chart.
 pub const SWEEP_SAMPLES: [u32; 5] = [8, 16, 32, 64, 128];
+/// TSSAO's n_max values of the sweep: noise (small) against history drift (large).
+pub const SWEEP_N_MAX: [u32; 5] = [50, 150, 500, 1000, 1500];
 
 /// A method's per-frame state.
 enum Runner {
@@ -241,34 +246,36 @@ pub fn world_triangles(s: &LoadedScene, frame: u32) -> Vec<[Vec3; 3]> {
     out
 }
 
-/// Runs a method on `g` (at half resolution if asked); returns the AO of `g` and the
-/// buffer reads.
+/// Runs a method on `g` (at half resolution if asked), timing only the AO passes (not
+/// the copy of the G-buffer TSSAO keeps as history); returns the AO of `g`, the buffer
+/// reads, the wall-clock ms and TSSAO's frame.
 fn run_method(
     runner: &mut Runner,
     g: &GBuffer,
     half: bool,
     samples: &Samples,
     sigma: f32,
-) -> (Vec<f32>, u64, Option<TssaoFrame>) {
+) -> (Vec<f32>, u64, f64, Option<TssaoFrame>) {
     let low = half.then(|| resolution::half(g));
     let src = low.as_ref().unwrap_or(g);
-    let (ao, taps, t) = match runner {
+    let (ao, taps, start, t) = match runner {
         Runner::Ssao(s) => {
+            let start = Instant::now();
             let img = s.run(src, samples);
-            (img.ao, img.taps, None)
+            (img.ao, img.taps, start, None)
         }
         Runner::Tssao(t) => {
-            let f = t.step(src.clone());
-            (f.ao.clone(), f.taps, Some(f))
+            let input = src.clone();
+            let start = Instant::now();
+            let f = t.step(input);
+            (f.ao.clone(), f.taps, start, Some(f))
         }
     };
-    match &low {
-        Some(low) => {
-            let up = resolution::upsample(&ao, low, g, sigma);
-            (up, taps + 4 * g.len() as u64, t)
-        }
-        None => (ao, taps, t),
-    }
+    let (ao, taps) = match &low {
+        Some(low) => (resolution::upsample(&ao, low, g, sigma), taps + 4 * g.len() as u64),
+        None => (ao, taps),
+    };
+    (ao, taps, start.elapsed().as_secs_f64() * 1e3, t)
 }
 
 /// Frames whose pictures are kept: about a half and three quarters into the walk,
@@ -292,7 +299,7 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
         .methods
         .iter()
         .map(|m| match m {
-            Method::Ssao(e) => Runner::Ssao(Ssao { estimator: *e, kernel, samples: setup.samples, blur: setup.blur }),
+            Method::Ssao(e) => Runner::Ssao(Ssao { estimator: *e, kernel, samples: setup.samples, blur: setup.blur, first: 0 }),
             Method::Tssao => Runner::Tssao(Box::new(Tssao::new(setup.tssao))),
         })
         .collect();
@@ -317,7 +324,13 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
             for m in &setup.methods {
                 let e = setup.estimator_of(*m);
                 if converged.iter().all(|(x, _)| *x != e) {
-                    let full = Ssao { estimator: e, kernel, samples: setup.converged_samples, blur: Blur::None };
+                    let full = Ssao {
+                        estimator: e,
+                        kernel,
+                        samples: setup.converged_samples,
+                        blur: Blur::None,
+                        first: vislab_ao::ssao::REFERENCE_FIRST,
+                    };
                     converged.push((e, band.crop(&full.run(&fb.outer, &samples).ao)));
                 }
             }
@@ -327,9 +340,7 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
         };
         let mut images = Vec::with_capacity(runners.len());
         for (i, runner) in runners.iter_mut().enumerate() {
-            let start = Instant::now();
-            let (ao, taps, tframe) = run_method(runner, &fb.outer, setup.half_resolution, &samples, sigma);
-            let wall = start.elapsed().as_secs_f64() * 1e3;
+            let (ao, taps, wall, tframe) = run_method(runner, &fb.outer, setup.half_resolution, &samples, sigma);
             let ao = band.crop(&ao);
             let ms = match setup.timing {
                 Timing::Measured => wall,
@@ -367,8 +378,14 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
             rows[i].push(row);
             images.push(ao);
         }
+        let tssao_refs = refs.as_ref().and_then(|(traced, converged)| {
+            let e = setup.tssao.estimator;
+            converged.iter().find(|(x, _)| *x == e).map(|(_, c)| (traced.as_slice(), c.as_slice()))
+        });
+        if refs.is_none() || tssao_refs.is_some() {
+            sweep_frame(setup, &fb, &band, &samples, tssao_refs, &mut sweep_acc);
+        }
         if let Some((traced, converged)) = &refs {
-            sweep_frame(setup, &fb, &band, &samples, traced, converged, &mut sweep_acc);
             if keep.contains(&frame) {
                 pictures.ao.push((frame, "raytraced".into(), traced.clone()));
                 for (e, c) in converged {
@@ -386,6 +403,10 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
             label: a.label,
             samples: a.samples,
             blur: a.blur,
+            n_max: match &a.runner {
+                Runner::Tssao(t) => Some(t.params.n_max),
+                Runner::Ssao(_) => None,
+            },
             ms: median(a.ms),
             rmse_vs_raytraced: a.rmse_vs_raytraced / n,
             rmse_vs_converged: a.rmse_vs_converged / n,
@@ -394,59 +415,69 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
     Ok(AoResults { rows, ghosting, pictures, sweep })
 }
 
-/// The SSAO configurations of the speed-accuracy chart (TSSAO's estimator), plus its
-/// 256-sample point for the convergence claim.
+/// The configurations of the speed-accuracy chart: SSAO with TSSAO's estimator over
+/// sample counts and blurs, its 256-sample point for the convergence claim, and TSSAO
+/// over n_max.
 fn sweep_configs(setup: &AoSetup<'_>) -> Vec<SweepAcc> {
     let e = setup.tssao.estimator;
-    let acc = |samples: u32, blur: Blur| SweepAcc {
-        label: format!("ssao-{} {samples} {}", e.name(), blur.name()),
+    let acc = |label: String, samples: u32, blur: Blur, runner: Runner| SweepAcc {
+        label,
         samples,
         blur,
+        runner,
         ms: vec![],
         rmse_vs_raytraced: 0.0,
         rmse_vs_converged: 0.0,
     };
+    let ssao = |samples: u32, blur: Blur| {
+        let runner = Runner::Ssao(Ssao { estimator: e, kernel: setup.tssao.kernel, samples, blur, first: 0 });
+        acc(format!("ssao-{} {samples} {}", e.name(), blur.name()), samples, blur, runner)
+    };
     let mut v: Vec<SweepAcc> =
-        [Blur::Weak, Blur::Strong].into_iter().flat_map(|b| SWEEP_SAMPLES.map(|s| acc(s, b))).collect();
-    v.push(acc(256, Blur::None));
+        [Blur::Weak, Blur::Strong].into_iter().flat_map(|b| SWEEP_SAMPLES.map(|s| ssao(s, b))).collect();
+    v.push(ssao(256, Blur::None));
+    for n_max in SWEEP_N_MAX {
+        let t = Tssao::new(TssaoParams { n_max, ..setup.tssao });
+        v.push(acc(format!("tssao n_max {n_max}"), 0, Blur::None, Runner::Tssao(Box::new(t))));
+    }
     v
 }
 
-/// A sweep configuration's sums over reference frames.
+/// A sweep configuration and its sums over reference frames.
 struct SweepAcc {
     label: String,
     samples: u32,
     blur: Blur,
+    runner: Runner,
     ms: Vec<f64>,
     rmse_vs_raytraced: f64,
     rmse_vs_converged: f64,
 }
 
-/// Adds one reference frame to every sweep configuration.
+/// Runs every sweep configuration that needs this frame (TSSAO every frame, SSAO on
+/// reference frames) and adds its errors on reference frames.
 fn sweep_frame(
     setup: &AoSetup<'_>,
     fb: &FrameBuffers,
     band: &GuardBand,
     samples: &Samples,
-    traced: &[f32],
-    converged: &[(Estimator, Vec<f32>)],
+    refs: Option<(&[f32], &[f32])>,
     acc: &mut [SweepAcc],
 ) {
-    let e = setup.tssao.estimator;
-    let Some((_, conv)) = converged.iter().find(|(x, _)| *x == e) else {
-        return;
-    };
     for a in acc.iter_mut() {
-        let s = Ssao { estimator: e, kernel: setup.tssao.kernel, samples: a.samples, blur: a.blur };
-        let start = Instant::now();
-        let img = s.run(&fb.outer, samples);
-        a.ms.push(match setup.timing {
-            Timing::Measured => start.elapsed().as_secs_f64() * 1e3,
-            Timing::Modeled => img.taps as f64 * MODELED_NS_PER_TAP * 1e-6,
-        });
-        let ao = band.crop(&img.ao);
-        a.rmse_vs_raytraced += metrics::rmse(&ao, traced, &fb.inner);
-        a.rmse_vs_converged += metrics::rmse(&ao, conv, &fb.inner);
+        if refs.is_none() && matches!(a.runner, Runner::Ssao(_)) {
+            continue;
+        }
+        let (ao, taps, wall, _) = run_method(&mut a.runner, &fb.outer, false, samples, 1.0);
+        if let Some((traced, conv)) = refs {
+            a.ms.push(match setup.timing {
+                Timing::Measured => wall,
+                Timing::Modeled => taps as f64 * MODELED_NS_PER_TAP * 1e-6,
+            });
+            let ao = band.crop(&ao);
+            a.rmse_vs_raytraced += metrics::rmse(&ao, traced, &fb.inner);
+            a.rmse_vs_converged += metrics::rmse(&ao, conv, &fb.inner);
+        }
     }
 }
 

@@ -92,6 +92,7 @@ pub fn write_all(out: &OutDir, setup: &AoSetup<'_>, res: &AoResults) -> Result<(
                 p.label.clone(),
                 p.samples.to_string(),
                 p.blur.name().to_string(),
+                p.n_max.map(|n| n.to_string()).unwrap_or_default(),
                 format!("{:.4}", p.ms),
                 format!("{:.6}", p.rmse_vs_raytraced),
                 format!("{:.6}", p.rmse_vs_converged),
@@ -100,7 +101,7 @@ pub fn write_all(out: &OutDir, setup: &AoSetup<'_>, res: &AoResults) -> Result<(
         .collect();
     out.write_csv(
         "sweep.csv",
-        &["config", "samples", "blur", "ms_per_frame", "rmse_vs_raytraced", "rmse_vs_converged"],
+        &["config", "samples", "blur", "n_max", "ms_per_frame", "rmse_vs_raytraced", "rmse_vs_converged"],
         &sweep,
     )?;
     write_pictures(out, setup, res)?;

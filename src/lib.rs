@@ -37,6 +37,7 @@ pub mod obj;
 pub mod profiles;
 pub mod render;
 pub mod report;
+pub mod report_ao;
 pub mod rng;
 pub mod scenes;
 pub mod trace;

@@ -1,7 +1,8 @@
 //! `vislab report`: runs the default experiments and writes one self-contained HTML page
 //! (`index.html`, with images, SVG charts and raw CSV/JSON beside it). Sections join as
-//! the experiments land: scenes with overview renders, then online occlusion culling on
-//! the city and powerplant walkthroughs with the reproduction table of thesis 4.4.
+//! the experiments land: scenes with overview renders, online occlusion culling on the
+//! city and powerplant walkthroughs with the reproduction table of thesis 4.4, and
+//! ambient occlusion on the cathedral (chapter 5).
 
 use crate::charts::{self, Chart};
 use crate::cull::{run, Algorithm, Setup};
@@ -35,6 +36,7 @@ pub fn run_report(out: &OutDir, quick: bool) -> Result<()> {
     let mut html = String::new();
     html += &scene_section(out, &plan, flag)?;
     html += &culling_section(out, &plan)?;
+    html += &crate::report_ao::ao_section(out, &crate::report_ao::AoPlan::new(quick))?;
     let page = format!(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>vislab report</title>\n<style>\
 body{{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse;margin:1em 0}}\

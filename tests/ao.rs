@@ -117,6 +117,7 @@ fn results_do_not_depend_on_the_thread_count() {
                 kernel: Kernel::default(),
                 samples: 16,
                 blur: vislab_ao::Blur::Strong,
+                first: 0,
             }
             .run(&g, &vislab_ao::Samples::default());
             (a, b, rt, blurred)
@@ -167,4 +168,33 @@ fn a_camera_cut_invalidates_and_a_still_camera_keeps_everything() {
     let kept = valid(&cut, &gb) as f64 / gb.valid.iter().filter(|&&v| v).count() as f64;
     assert!(kept < 0.05, "after a cut {:.1}% of pixels kept their history", 100.0 * kept);
     assert!(in_unit_range(&cut.ao));
+}
+
+#[test]
+fn reprojection_maps_static_points_to_where_they_were() {
+    let s = scene(corner());
+    let (a, b) = (
+        camera(Vec3::new(4.0, 2.5, 5.0), Vec3::new(0.5, 0.0, 0.0)),
+        camera(Vec3::new(3.7, 2.4, 5.3), Vec3::new(0.4, 0.1, 0.2)),
+    );
+    let (old, new) = (gbuffer(&s, &a, 0, 160, 120), gbuffer(&s, &b, 0, 160, 120));
+    let m = vislab_ao::reproject::view_to_previous(&old, &new);
+    let footprint = 2.0 * (30f32.to_radians()).tan() / 120.0;
+    let (mut near, mut total) = (0, 0);
+    for p in (0..new.len()).filter(|&p| new.valid[p]) {
+        let Some((x, y, d)) = vislab_ao::reproject::locate(&old, &new, &m, p) else { continue };
+        let q = old.pixel_clamped(x, y);
+        if !old.valid[q] {
+            continue;
+        }
+        total += 1;
+        // The reprojected depth is the point's depth in the old view ...
+        let expect = -old.view.transform_point3(new.world(p)).z;
+        assert!((d - expect).abs() < 1e-3 * expect, "{d} vs {expect}");
+        // ... and the old pixel there shows the same point, within a pixel.
+        if (new.world(p) - old.world(q)).length() < 1.5 * footprint * d {
+            near += 1;
+        }
+    }
+    assert!(near as f64 > 0.98 * total as f64, "{near} of {total}");
 }

@@ -9,6 +9,10 @@ use crate::halton::pixel_rotation;
 use crate::kernel::{Kernel, Request, Samples};
 use rayon::prelude::*;
 
+/// The first sample of converged references: half way through the table, so a reference
+/// shares no samples with the methods it judges (they start at 0).
+pub const REFERENCE_FIRST: u32 = crate::kernel::TABLE as u32 / 2;
+
 /// An SSAO configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ssao {
@@ -17,6 +21,8 @@ pub struct Ssao {
     /// Depth fetches per pixel.
     pub samples: u32,
     pub blur: Blur,
+    /// Index of the first sample in the table (references use their own samples).
+    pub first: u32,
 }
 
 /// An AO image (1 = unoccluded, background 1) and the work it took.
@@ -38,7 +44,7 @@ impl Ssao {
                 if !g.valid[pixel] {
                     continue;
                 }
-                let r = Request { pixel, first: 0, count, rotation: pixel_rotation(x as u32, y as u32) };
+                let r = Request { pixel, first: self.first, count, rotation: pixel_rotation(x as u32, y as u32) };
                 let sum = self.estimator.contribution_sum(g, &self.kernel, samples, r, &mut |_| {});
                 *out = (sum / count as f32).clamp(0.0, 1.0);
             }

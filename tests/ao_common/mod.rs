@@ -5,6 +5,7 @@ use vislab::ao_experiment::render_frame;
 use vislab::scenes::shapes::cuboid;
 use vislab::scenes::{LoadedScene, Scale};
 use vislab_ao::guard::GuardBand;
+use vislab_ao::ssao::REFERENCE_FIRST;
 use vislab_ao::{Blur, Estimator, GBuffer, Kernel, Samples, Ssao};
 use vislab_raster::{Camera, Channels, Material, Motion, Object, Rasterizer, Scene};
 
@@ -37,14 +38,14 @@ pub fn gbuffer(s: &LoadedScene, cam: &Camera, frame: u32, w: u32, h: u32) -> GBu
     render_frame(&mut r, s, cam, frame, &GuardBand::new(w, h, 0.0)).expect("render").outer
 }
 
-/// The converged same-estimator reference (1024 samples, no blur).
+/// The converged same-estimator reference (1024 samples of its own, no blur).
 pub fn converged(g: &GBuffer, e: Estimator) -> Vec<f32> {
-    Ssao { estimator: e, kernel: Kernel::default(), samples: 1024, blur: Blur::None }.run(g, &Samples::default()).ao
+    Ssao { estimator: e, kernel: Kernel::default(), samples: 1024, blur: Blur::None, first: REFERENCE_FIRST }.run(g, &Samples::default()).ao
 }
 
 /// SSAO with `n` samples and no blur.
 pub fn ssao(g: &GBuffer, e: Estimator, n: u32) -> Vec<f32> {
-    Ssao { estimator: e, kernel: Kernel::default(), samples: n, blur: Blur::None }.run(g, &Samples::default()).ao
+    Ssao { estimator: e, kernel: Kernel::default(), samples: n, blur: Blur::None, first: 0 }.run(g, &Samples::default()).ao
 }
 
 /// Every value is a number in [0, 1].
