@@ -38,7 +38,8 @@ pub fn ao(k2: u32) -> crate::Result<Value> {
         let g = g.expect("RUNS > 0");
         let low = half.then(|| resolution::half(&g));
         let src: &GBuffer = low.as_ref().unwrap_or(&g);
-        let ssao = Ssao { estimator: Estimator::Ritschel, kernel: Kernel::default(), samples: 32, blur: Blur::Weak, first: 0 };
+        let ssao =
+            Ssao { estimator: Estimator::Ritschel, kernel: Kernel::default(), samples: 32, blur: Blur::Weak, first: 0 };
         let mut ssao_ms = vec![];
         let mut taps = 0;
         for _ in 0..RUNS {

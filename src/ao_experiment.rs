@@ -150,6 +150,10 @@ pub struct AoResults {
     pub pictures: Pictures,
     /// Speed against accuracy: SSAO configurations on the reference frames.
     pub sweep: Vec<SweepPoint>,
+    /// How much the converged estimate of the same static surface points changes from one
+    /// reference frame to the next: (frame, RMSE) — the view dependence of screen-space AO
+    /// that TSSAO's history averages over.
+    pub view_change: Vec<(u32, f64)>,
 }
 
 /// One point of the speed-accuracy sweep.
@@ -299,7 +303,9 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
         .methods
         .iter()
         .map(|m| match m {
-            Method::Ssao(e) => Runner::Ssao(Ssao { estimator: *e, kernel, samples: setup.samples, blur: setup.blur, first: 0 }),
+            Method::Ssao(e) => {
+                Runner::Ssao(Ssao { estimator: *e, kernel, samples: setup.samples, blur: setup.blur, first: 0 })
+            }
             Method::Tssao => Runner::Tssao(Box::new(Tssao::new(setup.tssao))),
         })
         .collect();
@@ -310,6 +316,8 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
     let keep = picture_frames(setup.frames, setup.reference_every);
     let mut sweep_acc = sweep_configs(setup);
     let mut reference_frames = 0u32;
+    let mut view_change = vec![];
+    let mut last_reference: Option<(GBuffer, Vec<f32>)> = None;
     for frame in 0..setup.frames {
         let camera = setup.path.camera(frame);
         let fb = render_frame(&mut r, setup.scene, &camera, frame, &band)?;
@@ -385,6 +393,15 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
         if refs.is_none() || tssao_refs.is_some() {
             sweep_frame(setup, &fb, &band, &samples, tssao_refs, &mut sweep_acc);
         }
+        if let Some((_, converged)) = &refs {
+            let e = setup.tssao.estimator;
+            if let Some((_, now)) = converged.iter().find(|(x, _)| *x == e) {
+                if let Some((g, then)) = &last_reference {
+                    view_change.push((frame, metrics::static_change(g, then, &fb.inner, now)));
+                }
+                last_reference = Some((fb.inner.clone(), now.clone()));
+            }
+        }
         if let Some((traced, converged)) = &refs {
             if keep.contains(&frame) {
                 pictures.ao.push((frame, "raytraced".into(), traced.clone()));
@@ -412,7 +429,7 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
             rmse_vs_converged: a.rmse_vs_converged / n,
         })
         .collect();
-    Ok(AoResults { rows, ghosting, pictures, sweep })
+    Ok(AoResults { rows, ghosting, pictures, sweep, view_change })
 }
 
 /// The configurations of the speed-accuracy chart: SSAO with TSSAO's estimator over

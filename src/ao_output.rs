@@ -104,6 +104,9 @@ pub fn write_all(out: &OutDir, setup: &AoSetup<'_>, res: &AoResults) -> Result<(
         &["config", "samples", "blur", "n_max", "ms_per_frame", "rmse_vs_raytraced", "rmse_vs_converged"],
         &sweep,
     )?;
+    let change: Vec<Vec<String>> =
+        res.view_change.iter().map(|(f, e)| vec![f.to_string(), format!("{e:.6}")]).collect();
+    out.write_csv("view_change.csv", &["frame", "rmse_vs_previous_reference"], &change)?;
     write_pictures(out, setup, res)?;
     write_charts(out, setup, res)
 }

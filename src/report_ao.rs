@@ -111,6 +111,15 @@ wall clock (noisy); the table 5.2 figures come from <code>vislab bench ao</code>
         );
     }
     html += "</table>\n";
+    let change = res.view_change.iter().map(|(_, e)| e).sum::<f64>() / res.view_change.len().max(1) as f64;
+    let _ = writeln!(
+        html,
+        "<p>Finding: screen-space AO depends on the view. Between reference frames ({} frames apart) the converged estimate of the same static surface points changes by \
+{change:.4} RMSE (<a href=\"{sub}/view_change.csv\">view_change.csv</a>); TSSAO's history averages estimates from earlier views, so under camera motion it drifts \
+from the current view's converged estimate — more with a longer history (the n_max points of <a href=\"{sub}/sweep.csv\">sweep.csv</a>) — while against the \
+ray-traced truth it stays level with blurred SSAO-32. On a still camera it converges below SSAO-256 (tests/ao.rs).</p>",
+        plan.reference_every
+    );
     html += &claims(&sum, &res.sweep);
     for (chart, caption) in [
         ("speed_accuracy_converged", "Speed against accuracy (noise): RMSE against the converged estimator over ms per frame, SSAO at 8–128 samples with weak and strong blur, every method."),

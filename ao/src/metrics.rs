@@ -82,6 +82,24 @@ pub fn flicker(previous: &GBuffer, previous_ao: &[f32], current: &GBuffer, ao: &
     }
 }
 
+/// RMS change of an AO image on static surface points between two frames: each pixel
+/// of `current` without motion against the pixel of `previous` it reprojects to.
+pub fn static_change(previous: &GBuffer, previous_ao: &[f32], current: &GBuffer, ao: &[f32]) -> f64 {
+    let m = view_to_previous(previous, current);
+    let (mut sum, mut n) = (0.0f64, 0u64);
+    for p in (0..current.len()).filter(|&p| current.valid[p] && !current.moving[p]) {
+        if let Some(q) = nearest_same_surface(previous, current, &m, p, FOLLOW_EPSILON) {
+            sum += ((ao[p] - previous_ao[q]) as f64).powi(2);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
+
 /// Frames since each pixel was disoccluded (method independent: the G-buffers alone say
 /// which surface points are new on screen); 0 on the first frame and for background.
 pub fn disocclusion_age(previous: Option<(&GBuffer, &[u32])>, current: &GBuffer) -> Vec<u32> {

@@ -40,12 +40,16 @@ pub fn gbuffer(s: &LoadedScene, cam: &Camera, frame: u32, w: u32, h: u32) -> GBu
 
 /// The converged same-estimator reference (1024 samples of its own, no blur).
 pub fn converged(g: &GBuffer, e: Estimator) -> Vec<f32> {
-    Ssao { estimator: e, kernel: Kernel::default(), samples: 1024, blur: Blur::None, first: REFERENCE_FIRST }.run(g, &Samples::default()).ao
+    Ssao { estimator: e, kernel: Kernel::default(), samples: 1024, blur: Blur::None, first: REFERENCE_FIRST }
+        .run(g, &Samples::default())
+        .ao
 }
 
 /// SSAO with `n` samples and no blur.
 pub fn ssao(g: &GBuffer, e: Estimator, n: u32) -> Vec<f32> {
-    Ssao { estimator: e, kernel: Kernel::default(), samples: n, blur: Blur::None, first: 0 }.run(g, &Samples::default()).ao
+    Ssao { estimator: e, kernel: Kernel::default(), samples: n, blur: Blur::None, first: 0 }
+        .run(g, &Samples::default())
+        .ao
 }
 
 /// Every value is a number in [0, 1].
