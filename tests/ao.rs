@@ -46,6 +46,7 @@ fn floor_points(hs: &[f32]) -> GBuffer {
         valid: vec![true; n],
         depth: vec![1e-3; n],
         moving: vec![false; n],
+        inv_depth: vec![1e3; n],
         focal: 1.0,
     }
 }

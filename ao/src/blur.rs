@@ -65,7 +65,7 @@ fn pass(g: &GBuffer, src: &[f32], r: i32, dx: i32, dy: i32) -> Vec<f32> {
             if !g.valid[i] {
                 continue;
             }
-            let d = g.depth[i];
+            let (d, inv) = (g.depth[i], 1.0 / (g.depth[i] * DEPTH_SIGMA));
             let (mut sum, mut weight) = (0.0, 0.0);
             for (t, &ws) in (-r..=r).zip(&spatial) {
                 let (qx, qy) = ((x + t * dx).clamp(0, w - 1), (y + t * dy).clamp(0, h - 1));
@@ -73,7 +73,7 @@ fn pass(g: &GBuffer, src: &[f32], r: i32, dx: i32, dy: i32) -> Vec<f32> {
                 if !g.valid[q] {
                     continue;
                 }
-                let rel = (g.depth[q] - d) / (d * DEPTH_SIGMA);
+                let rel = (g.depth[q] - d) * inv;
                 // A rational falloff: as edge-stopping as a Gaussian here, without exp.
                 let wt = ws / (1.0 + rel * rel);
                 sum += wt * src[q];

@@ -21,6 +21,8 @@ pub struct GBuffer {
     pub valid: Vec<bool>,
     /// Eye-linear depth per pixel, infinite for background: the buffer samples read.
     pub depth: Vec<f32>,
+    /// 1 / depth (0 for background): the depth tests of reprojection multiply by it.
+    pub inv_depth: Vec<f32>,
     /// Nonzero motion (a compact mask, so static neighbourhoods skip eq. 5.9's reads).
     pub moving: Vec<bool>,
     /// Pixels per view-space unit at depth 1, vertically: `P₁₁ · h / 2`.
@@ -49,6 +51,7 @@ impl GBuffer {
             valid: vec![false; n],
             depth: vec![f32::INFINITY; n],
             moving: vec![false; n],
+            inv_depth: vec![0.0; n],
             focal: sy * h * 0.5,
         };
         for i in 0..n {
@@ -65,6 +68,7 @@ impl GBuffer {
             g.motion[i] = view.transform_vector3(frame.motion[i]);
             g.valid[i] = true;
             g.depth[i] = d;
+            g.inv_depth[i] = 1.0 / d;
             g.moving[i] = g.motion[i] != Vec3::ZERO;
         }
         Ok(g)

@@ -62,6 +62,7 @@ impl GuardBand {
             valid: self.crop(&g.valid),
             depth: self.crop(&g.depth),
             moving: self.crop(&g.moving),
+            inv_depth: self.crop(&g.inv_depth),
             focal: projection.y_axis.y * self.height as f32 * 0.5,
         }
     }

@@ -75,6 +75,7 @@ mod tests {
             valid: vec![true; n],
             depth: vec![1.0; n],
             moving,
+            inv_depth: vec![1.0; n],
             focal: 1.0,
         };
         let t = MotionTiles::new(&g);

@@ -30,6 +30,12 @@ pub fn same_surface(d_new: f32, d_old: f32, epsilon: f32) -> bool {
     (1.0 - d_new / d_old).abs() < epsilon
 }
 
+/// Eq. 5.8 with the old depth given as its inverse: `|1 − d_new · (1/d_old)| < ε`.
+#[inline]
+pub fn same_surface_inv(d_new: f32, inv_old: f32, epsilon: f32) -> bool {
+    (1.0 - d_new * inv_old).abs() < epsilon
+}
+
 /// The bilinear taps around continuous coordinates (x, y): pixel index and weight, with
 /// clamp-to-edge.
 #[inline]

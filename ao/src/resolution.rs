@@ -21,6 +21,7 @@ pub fn half(g: &GBuffer) -> GBuffer {
         valid: index.iter().map(|&i| g.valid[i]).collect(),
         depth: index.iter().map(|&i| g.depth[i]).collect(),
         moving: index.iter().map(|&i| g.moving[i]).collect(),
+        inv_depth: index.iter().map(|&i| g.inv_depth[i]).collect(),
         focal: g.focal * 0.5,
     }
 }

@@ -95,33 +95,94 @@ impl Pixel {
 #[inline]
 pub fn contribution_sum<F: FnMut(usize)>(g: &GBuffer, k: &Kernel, s: &Samples, r: Request, front: &mut F) -> f32 {
     let px = Pixel::new(g, k, &r);
-    let (mut i, end) = (r.first, r.first + r.count);
-    let mut unblocked = 0u32;
-    let mut qs = [0u32; 8];
-    while end - i >= 8 {
-        let (n, mask) = simd::batch_or_scalar(&px, &g.depth, s, slot(i), &mut qs);
-        unblocked += n;
-        for (lane, &q) in qs.iter().enumerate() {
-            if mask & (1 << lane) != 0 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present (checked above).
+        return unsafe { simd::sum(&px, &g.depth, s, r.first, r.count, front) };
+    }
+    px.sum_scalar(&g.depth, s, r.first, r.count, front)
+}
+
+impl Pixel {
+    /// The sample loop in plain code: batches of eight through the scalar twin, then the
+    /// rest one by one.
+    pub fn sum_scalar<F: FnMut(usize)>(
+        &self,
+        depth: &[f32],
+        s: &Samples,
+        first: u32,
+        count: u32,
+        front: &mut F,
+    ) -> f32 {
+        let (mut i, end) = (first, first + count);
+        let mut unblocked = 0u32;
+        let mut qs = [0u32; 8];
+        while end - i >= 8 {
+            let (n, mask) = self.batch_scalar(depth, s, slot(i), &mut qs);
+            unblocked += n;
+            visit(&qs, mask, front);
+            i += 8;
+        }
+        unblocked as f32 + self.tail(depth, s, i, end, front)
+    }
+
+    /// Samples `i .. end` one by one.
+    #[inline]
+    fn tail<F: FnMut(usize)>(&self, depth: &[f32], s: &Samples, mut i: u32, end: u32, front: &mut F) -> f32 {
+        let mut unblocked = 0u32;
+        while i < end {
+            let (free, q) = self.one(depth, s, slot(i));
+            unblocked += free as u32;
+            if let Some(q) = q {
                 front(q as usize);
             }
+            i += 1;
         }
-        i += 8;
+        unblocked as f32
     }
-    for j in i..end {
-        let (free, q) = px.one(&g.depth, s, slot(j));
-        unblocked += free as u32;
-        if let Some(q) = q {
+}
+
+/// Calls `front` with the pixels of the lanes set in `mask`.
+#[inline]
+fn visit<F: FnMut(usize)>(qs: &[u32; 8], mask: u8, front: &mut F) {
+    for (lane, &q) in qs.iter().enumerate() {
+        if mask & (1 << lane) != 0 {
             front(q as usize);
         }
     }
-    unblocked as f32
 }
 
 /// The AVX2 kernel: eight hemisphere samples per call.
 pub mod simd {
-    use super::Pixel;
-    use crate::kernel::Samples;
+    use super::{visit, Pixel};
+    use crate::kernel::{slot, Samples};
+
+    /// [`Pixel::sum_scalar`] with the batches in AVX2, all in one function so the
+    /// per-pixel constants stay in registers.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (see [`batch`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn sum<F: FnMut(usize)>(
+        p: &Pixel,
+        depth: &[f32],
+        s: &Samples,
+        first: u32,
+        count: u32,
+        front: &mut F,
+    ) -> f32 {
+        let (mut i, end) = (first, first + count);
+        let mut unblocked = 0u32;
+        let mut qs = [0u32; 8];
+        while end - i >= 8 {
+            let (n, mask) = batch(p, depth, s, slot(i), &mut qs);
+            unblocked += n;
+            visit(&qs, mask, front);
+            i += 8;
+        }
+        unblocked as f32 + p.tail(depth, s, i, end, front)
+    }
 
     /// Eight samples from slot `i`, with AVX2 when the CPU has it, else the scalar twin.
     #[inline]
@@ -143,6 +204,7 @@ pub mod simd {
     /// before the gather, so every gathered index lies inside `depth` (the screen).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    #[inline]
     pub unsafe fn batch(p: &Pixel, depth: &[f32], s: &Samples, i: usize, qs: &mut [u32; 8]) -> (u32, u8) {
         use std::arch::x86_64::*;
         let [hx, hy, hz] = &s.hemisphere_soa;
@@ -204,6 +266,7 @@ mod tests {
             valid: vec![false; n],
             depth: vec![f32::INFINITY; n],
             moving: vec![false; n],
+            inv_depth: vec![0.0; n],
             focal: 0.0,
         };
         g.focal = g.projection.y_axis.y * h as f32 * 0.5;
@@ -220,6 +283,7 @@ mod tests {
             g.position[i] = dir * t;
             g.normal[i] = normal;
             g.depth[i] = t;
+            g.inv_depth[i] = 1.0 / t;
             g.valid[i] = true;
         }
         g
@@ -248,6 +312,22 @@ mod tests {
             }
         }
         assert!(checked > 1000);
+    }
+
+    #[test]
+    fn the_simd_loop_equals_the_scalar_loop_with_the_same_pixels_seen() {
+        let g = scene();
+        let s = Samples::default();
+        let k = Kernel { radius: 0.9, ..Kernel::default() };
+        for pixel in (0..g.len()).filter(|&p| g.valid[p]).step_by(11) {
+            for (first, count) in [(0, 32), (8189, 13), (77, 5)] {
+                let r = Request { pixel, first, count, rotation: 1.3 };
+                let (mut a, mut b) = (vec![], vec![]);
+                let fast = contribution_sum(&g, &k, &s, r, &mut |q| a.push(q));
+                let slow = Pixel::new(&g, &k, &r).sum_scalar(&g.depth, &s, first, count, &mut |q| b.push(q));
+                assert_eq!((fast, a), (slow, b), "pixel {pixel} first {first}");
+            }
+        }
     }
 
     #[test]

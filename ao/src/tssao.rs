@@ -11,7 +11,7 @@ use crate::gbuffer::GBuffer;
 use crate::halton::pixel_rotation;
 use crate::kernel::{Kernel, Request, Samples, TABLE};
 use crate::motion_tiles::MotionTiles;
-use crate::reproject::{bilinear_taps, locate, same_surface, view_to_previous};
+use crate::reproject::{bilinear_taps, locate, same_surface_inv, view_to_previous};
 use glam::Mat4;
 use rayon::prelude::*;
 
@@ -152,8 +152,9 @@ fn continuous_surface(old: &GBuffer, taps: &[(usize, f32); 4], d_new: f32, epsil
     if taps.iter().any(|&(q, _)| !old.valid[q]) {
         return false;
     }
-    let inv: f32 = taps.iter().map(|&(q, w)| w / old.depth[q]).sum();
-    same_surface(d_new, 1.0 / inv, epsilon) && taps.iter().all(|&(q, _)| same_surface(d_new, old.depth[q], CONTINUITY))
+    let inv: f32 = taps.iter().map(|&(q, w)| w * old.inv_depth[q]).sum();
+    same_surface_inv(d_new, inv, epsilon)
+        && taps.iter().all(|&(q, _)| same_surface_inv(d_new, old.inv_depth[q], CONTINUITY))
 }
 
 /// A bound in pixels on how far from a pixel at depth `d` its samples can land: a point
@@ -238,7 +239,7 @@ impl Tssao {
                 let continuous = continuous_surface(&h.g, &taps, d_new, prm.depth_epsilon);
                 let (mut sum_ao, mut sum_n, mut sum_w, mut best) = (0.0, 0.0, 0.0, (0.0, 0usize));
                 for (q, wt) in taps {
-                    let same = continuous || same_surface(d_new, h.g.depth[q], prm.depth_epsilon);
+                    let same = continuous || same_surface_inv(d_new, h.g.inv_depth[q], prm.depth_epsilon);
                     if wt > 0.0 && h.g.valid[q] && same {
                         sum_ao += wt * h.ao[q];
                         sum_n += wt * h.n[q];
