@@ -40,8 +40,9 @@ pub fn same_surface_inv(d_new: f32, inv_old: f32, epsilon: f32) -> bool {
 /// clamp-to-edge.
 #[inline]
 pub fn bilinear_taps(g: &GBuffer, x: f32, y: f32) -> [(usize, f32); 4] {
+    // x, y ≥ 0 on screen, so fx, fy > −1 and the shifted truncation is a floor.
     let (fx, fy) = (x - 0.5, y - 0.5);
-    let (x0, y0) = (fx.floor(), fy.floor());
+    let (x0, y0) = (((fx + 1.0) as i32 - 1) as f32, ((fy + 1.0) as i32 - 1) as f32);
     let (tx, ty) = (fx - x0, fy - y0);
     let (w, h) = (g.width as i32 - 1, g.height as i32 - 1);
     let at = |dx: i32, dy: i32| {

@@ -33,6 +33,7 @@ pub struct Pixel {
 }
 
 impl Pixel {
+    #[inline]
     pub fn new(g: &GBuffer, k: &Kernel, r: &Request) -> Pixel {
         let (n, d) = (g.normal[r.pixel], g.depth[r.pixel]);
         let (t, b) = tangent_frame(n, r.rotation);

@@ -118,21 +118,22 @@ pub struct TssaoFrame {
     pub taps: u64,
 }
 
-/// The AO buffer of one frame: AO, sample count n_t and next sample index per pixel.
+/// The AO buffer of one frame: per pixel AO, sample count n_t, next sample index and
+/// 1/depth in one texel, so a reprojection tap reads one place (thesis 5.2.4.2: the values
+/// of the test and of the AO computation in a single render target).
 #[derive(Clone, Debug)]
 struct History {
     g: GBuffer,
-    ao: Vec<f32>,
-    n: Vec<f32>,
-    index: Vec<u32>,
-    age: Vec<u32>,
+    cells: Vec<Cell>,
 }
 
-/// A per-pixel result of the refinement pass.
+/// A pixel of the AO buffer, as the refinement pass leaves it.
 #[derive(Clone, Copy, Debug)]
 struct Cell {
     ao: f32,
     n: f32,
+    /// 1/depth, 0 for background (no history).
+    inv_depth: f32,
     index: u32,
     age: u32,
     why: Invalidation,
@@ -148,13 +149,12 @@ const CONTINUITY: f32 = 0.5;
 /// half a pixel) valid; at a discontinuity the interpolation fails the test and each tap
 /// is tested alone. Taps more than [`CONTINUITY`] apart from d_new in relative depth never
 /// count as one surface, so a silhouette cannot pass by a coincidental average.
-fn continuous_surface(old: &GBuffer, taps: &[(usize, f32); 4], d_new: f32, epsilon: f32) -> bool {
-    if taps.iter().any(|&(q, _)| !old.valid[q]) {
+fn continuous_surface(old: &[Cell; 4], taps: &[(usize, f32); 4], d_new: f32, epsilon: f32) -> bool {
+    if old.iter().any(|c| c.inv_depth <= 0.0) {
         return false;
     }
-    let inv: f32 = taps.iter().map(|&(q, w)| w * old.inv_depth[q]).sum();
-    same_surface_inv(d_new, inv, epsilon)
-        && taps.iter().all(|&(q, _)| same_surface_inv(d_new, old.inv_depth[q], CONTINUITY))
+    let inv: f32 = old.iter().zip(taps).map(|(c, &(_, w))| w * c.inv_depth).sum();
+    same_surface_inv(d_new, inv, epsilon) && old.iter().all(|c| same_surface_inv(d_new, c.inv_depth, CONTINUITY))
 }
 
 /// A bound in pixels on how far from a pixel at depth `d` its samples can land: a point
@@ -188,7 +188,7 @@ impl Tssao {
     /// Computes the AO of frame `g` from the history and makes `g` the new history.
     pub fn step(&mut self, g: GBuffer) -> TssaoFrame {
         let w = g.width as usize;
-        let blank = Cell { ao: 1.0, n: 0.0, index: 0, age: 0, why: Invalidation::Offscreen, taps: 0 };
+        let blank = Cell { ao: 1.0, n: 0.0, inv_depth: 0.0, index: 0, age: 0, why: Invalidation::Offscreen, taps: 0 };
         let mut cells = vec![blank; g.len()];
         let to_previous = self.history.as_ref().map(|h| view_to_previous(&h.g, &g));
         let tiles = MotionTiles::new(&g);
@@ -217,13 +217,7 @@ impl Tssao {
             invalidation: cells.iter().map(|c| c.why).collect(),
             taps,
         };
-        self.history = Some(History {
-            g,
-            ao: raw,
-            n: cells.iter().map(|c| c.n).collect(),
-            index: cells.iter().map(|c| c.index).collect(),
-            age: frame.age.clone(),
-        });
+        self.history = Some(History { g, cells });
         frame
     }
 
@@ -236,22 +230,25 @@ impl Tssao {
             if let Some((ox, oy, d_new)) = locate(&h.g, g, m, p) {
                 reads += 4;
                 let taps = bilinear_taps(&h.g, ox, oy);
-                let continuous = continuous_surface(&h.g, &taps, d_new, prm.depth_epsilon);
+                let texels = taps.map(|(q, _)| h.cells[q]);
+                let continuous = continuous_surface(&texels, &taps, d_new, prm.depth_epsilon);
                 let (mut sum_ao, mut sum_n, mut sum_w, mut best) = (0.0, 0.0, 0.0, (0.0, 0usize));
-                for (q, wt) in taps {
-                    let same = continuous || same_surface_inv(d_new, h.g.inv_depth[q], prm.depth_epsilon);
-                    if wt > 0.0 && h.g.valid[q] && same {
-                        sum_ao += wt * h.ao[q];
-                        sum_n += wt * h.n[q];
+                for (k, &(_, wt)) in taps.iter().enumerate() {
+                    let c = &texels[k];
+                    let same = continuous || same_surface_inv(d_new, c.inv_depth, prm.depth_epsilon);
+                    if wt > 0.0 && c.inv_depth > 0.0 && same {
+                        sum_ao += wt * c.ao;
+                        sum_n += wt * c.n;
                         sum_w += wt;
                         if wt > best.0 {
-                            best = (wt, q);
+                            best = (wt, k);
                         }
                     }
                 }
                 if sum_w > 0.0 {
                     (old_ao, old_n) = (sum_ao / sum_w, sum_n / sum_w);
-                    (index, old_age, why) = (h.index[best.1], h.age[best.1] + 1, Invalidation::Valid);
+                    let b = &texels[best.1];
+                    (index, old_age, why) = (b.index, b.age + 1, Invalidation::Valid);
                 } else {
                     why = Invalidation::Disoccluded;
                 }
@@ -300,6 +297,7 @@ impl Tssao {
         Cell {
             ao,
             n: kept + count as f32,
+            inv_depth: g.inv_depth[p],
             index: ((index as usize + count as usize) % TABLE) as u32,
             age: if why == Invalidation::Valid { old_age } else { 0 },
             why,
