@@ -1,22 +1,10 @@
 //! Low-discrepancy samples for the AO kernels (thesis 5.2.1: "for faster convergence we use
 //! a Halton sequence").
 
-/// The radical inverse of `i` in `base`: the digits of `i` mirrored about the point.
-pub fn radical_inverse(base: u32, mut i: u32) -> f32 {
-    let inv = 1.0 / base as f64;
-    let (mut f, mut r) = (inv, 0.0f64);
-    while i > 0 {
-        r += f * (i % base) as f64;
-        i /= base;
-        f *= inv;
-    }
-    r as f32
-}
-
 /// The first `n` points of the 3D Halton sequence (bases 2, 3, 5), skipping index 0
 /// (the origin, a degenerate sample).
 pub fn halton3(n: usize) -> Vec<[f32; 3]> {
-    (1..=n as u32).map(|i| [radical_inverse(2, i), radical_inverse(3, i), radical_inverse(5, i)]).collect()
+    (1..=n as u32).map(vislab_raster::halton::halton::<3>).collect()
 }
 
 /// A per-pixel kernel rotation angle in [0, 2π) from a hash of the pixel (thesis 5.2.6),
@@ -32,14 +20,6 @@ pub fn pixel_rotation(x: u32, y: u32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn radical_inverse_mirrors_digits() {
-        assert_eq!(radical_inverse(2, 1), 0.5);
-        assert_eq!(radical_inverse(2, 6), 0.375); // 110₂ → 0.011₂
-        assert!((radical_inverse(3, 5) - (2.0 / 3.0 + 1.0 / 9.0)).abs() < 1e-6);
-        // 12₃ → 0.21₃
-    }
 
     #[test]
     fn halton_points_fill_the_cube_evenly() {

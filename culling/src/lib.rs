@@ -20,6 +20,7 @@ pub mod hierarchy;
 pub mod nohc;
 pub mod opt;
 pub mod pkeep;
+pub mod pvs;
 pub mod sw;
 pub mod tight_bounds;
 pub mod vfc;

@@ -16,6 +16,7 @@ pub mod aabb;
 pub mod camera;
 pub mod clip;
 pub mod device;
+pub mod halton;
 pub mod images;
 pub mod rasterizer;
 pub mod scene;

@@ -1,0 +1,11 @@
+//! Visibility preprocessing (thesis 3.2–3.4): global visibility sampling, the render cost
+//! model and adaptive view cell construction.
+//!
+//! - [`sampling`] — visibility segments from forward and backward rays (3.2), with empty
+//!   view space detection (fig. 3.2) and the sample distributions of 3.2.1;
+//! - [`render_cost`] — the render cost model c_r = Σ p(V)·r(PVS_V) (eq. 3.1, 3.3.1);
+//! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1).
+
+pub mod avs;
+pub mod render_cost;
+pub mod sampling;

@@ -1,0 +1,127 @@
+//! Visibility preprocessing: global visibility sampling (thesis 3.2) and AV-S (3.4.3.1)
+//! on scenes whose visibility is known by construction.
+
+use glam::Vec3;
+use vislab::scenes::shapes::cuboid;
+use vislab_culling::pvs::avs::{subdivide, AvsParams, ObjectInfo};
+use vislab_culling::pvs::render_cost::RenderCostModel;
+use vislab_culling::pvs::sampling::{Distribution, SceneRays};
+use vislab_raster::{Aabb, Material, Motion, Object, Scene};
+
+fn scene(boxes: &[(Vec3, Vec3)]) -> Scene {
+    Scene {
+        name: "test".into(),
+        objects: boxes
+            .iter()
+            .enumerate()
+            .map(|(i, &(a, b))| Object::new(format!("b{i}"), cuboid(a, b), 0, Motion::Static))
+            .collect(),
+        materials: vec![Material { name: "grey".into(), albedo: Vec3::splat(0.5), shader_cost: 1.0 }],
+    }
+}
+
+/// Two rooms x < 0 and x > 0.4 separated by a wall, two crates in each, a floor.
+fn rooms() -> (Scene, Aabb) {
+    let s = scene(&[
+        (Vec3::new(-10.0, -1.0, -5.0), Vec3::new(10.4, 0.0, 5.0)), // floor
+        (Vec3::new(0.0, 0.0, -5.0), Vec3::new(0.4, 4.0, 5.0)),     // wall
+        (Vec3::new(-6.0, 0.0, -2.0), Vec3::new(-5.0, 1.0, -1.0)),
+        (Vec3::new(-3.0, 0.0, 2.0), Vec3::new(-2.0, 1.5, 3.0)),
+        (Vec3::new(4.0, 0.0, -3.0), Vec3::new(5.0, 1.0, -2.0)),
+        (Vec3::new(7.0, 0.0, 1.0), Vec3::new(8.0, 2.0, 2.0)),
+    ]);
+    (s, Aabb { min: Vec3::new(-9.5, 0.2, -4.5), max: Vec3::new(9.9, 3.5, 4.5) })
+}
+
+fn boxes_of(s: &Scene) -> Vec<Aabb> {
+    s.objects.iter().map(|o| o.local_bounds).collect()
+}
+
+#[test]
+fn samples_are_identical_for_one_and_two_threads() {
+    let (s, vs) = rooms();
+    let rays = SceneRays::new(&s, 0);
+    let run = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| rays.samples(Distribution::Mixture, &vs, 0, 5000))
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn segments_lie_in_free_space_and_end_on_what_they_see() {
+    let (s, vs) = rooms();
+    let rays = SceneRays::new(&s, 0);
+    let boxes = boxes_of(&s);
+    for dist in [Distribution::PointDirection, Distribution::TwoPoint, Distribution::ObjectSurface] {
+        let segs = rays.samples(dist, &vs, 0, 20_000);
+        assert!(segs.len() > 5_000, "{dist:?}: only {} segments", segs.len());
+        for seg in &segs {
+            assert!(seg.objects.iter().any(|o| o.is_some()), "{seg:?} sees nothing");
+            // Empty view space detection: no segment runs inside a solid.
+            for t in [0.25, 0.5, 0.75] {
+                let p = seg.a.lerp(seg.b, t);
+                for b in &boxes {
+                    let inside = (p.cmpgt(b.min + 1e-3) & p.cmplt(b.max - 1e-3)).all();
+                    assert!(!inside, "{dist:?}: {seg:?} passes inside {b:?}");
+                }
+            }
+            // An end that sees an object lies on its surface.
+            for (end, o) in [(seg.a, seg.objects[0]), (seg.b, seg.objects[1])] {
+                if let Some(o) = o {
+                    let b = boxes[o as usize];
+                    let outside = (b.min - end).max(end - b.max).max(Vec3::ZERO).length();
+                    let inside = (end - b.min).min(b.max - end).min_element();
+                    assert!(outside < 5e-3 && inside < 5e-3, "{dist:?}: end {end} not on object {o} {b:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn no_segment_crosses_the_wall_and_the_first_split_separates_the_rooms() {
+    let (s, vs) = rooms();
+    let rays = SceneRays::new(&s, 0);
+    let segs = rays.samples(Distribution::Mixture, &vs, 0, 30_000);
+    for seg in &segs {
+        let (lo, hi) = (seg.a.x.min(seg.b.x), seg.a.x.max(seg.b.x));
+        assert!(!(lo < 0.0 && hi > 0.4 && seg.a.y.max(seg.b.y) < 4.0), "{seg:?} crosses the wall");
+    }
+    let objects: Vec<ObjectInfo> = s
+        .objects
+        .iter()
+        .map(|o| ObjectInfo { triangles: o.mesh.triangle_count() as u64 * 1000, bounds: o.local_bounds })
+        .collect();
+    let model = RenderCostModel { a: 4.0, b: 0.003, c: 0.00016, width: 640, height: 480, fov_y: 1.0 };
+    let one = subdivide(vs, &segs, &objects, &model, &AvsParams { max_cells: 1, ..AvsParams::default() });
+    let two = subdivide(vs, &segs, &objects, &model, &AvsParams { max_cells: 2, ..AvsParams::default() });
+    assert_eq!(two.cell_count(), 2);
+    let cells: Vec<_> = two.leaves().collect();
+    let (left, right) =
+        if cells[0].bounds.min.x < cells[1].bounds.min.x { (cells[0], cells[1]) } else { (cells[1], cells[0]) };
+    assert!((-1e-3..=0.401).contains(&left.bounds.max.x), "split at x = {}", left.bounds.max.x);
+    // Away from the split plane (whose samples end on the wall, within rounding) each
+    // cell sees only its own room.
+    let sees = |b: Aabb| -> Vec<u32> {
+        let mut v: Vec<u32> = segs
+            .iter()
+            .filter(|sg| vislab_culling::pvs::avs::clip(sg, &b).is_some())
+            .flat_map(|sg| sg.objects.into_iter().flatten())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let (mut l, mut r) = (left.bounds, right.bounds);
+    l.max.x -= 1e-3;
+    r.min.x += 1e-3;
+    assert!(!sees(l).contains(&4) && !sees(l).contains(&5), "left sees {:?}", sees(l));
+    assert!(!sees(r).contains(&2) && !sees(r).contains(&3), "right sees {:?}", sees(r));
+    let (c1, c2) = (one.render_cost(&segs, &objects, &model), two.render_cost(&segs, &objects, &model));
+    // Floor and wall stay in both PVSs; each cell drops the other room's two crates.
+    assert!(c2 < 0.95 * c1, "one cell {c1}, two cells {c2}");
+}
