@@ -137,6 +137,11 @@ pub enum Command {
     /// sweep.csv, side-by-side images, TSSAO invalidation/convergence maps and charts
     /// (convergence, flicker, ghosting, speed against accuracy).
     Ao(Box<crate::ao_cli::AoArgs>),
+    /// View cells from sampled global visibility (thesis 3.2–3.4): AV-S, AV-M and the
+    /// baselines KD-CASM, KD-LASM, KD-VT and auto-partition BSP at equal cell counts,
+    /// judged by the expected render cost with separate evaluation samples. Writes
+    /// summary.json, render_cost.csv, charts (fig. 3.8) and a cut through AV-M's cells.
+    Viewcells(Box<crate::viewcells_cli::ViewcellsArgs>),
     /// Teaching views of one frame as single images, each with a two-line caption:
     /// `classification` (CHC and CHC++ node classification and CHC++'s multi-query
     /// groups, thesis fig. 2.16 and 4.2) or `timelines` (CPU/GPU timelines of every
@@ -495,6 +500,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
         }
         Command::Ao(args) => crate::ao_cli::run(&args, memory_limit),
+        Command::Viewcells(args) => crate::viewcells_cli::run(&args),
         Command::Explain {
             what,
             view: ViewArgs { scene, path, frame },

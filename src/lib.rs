@@ -41,6 +41,8 @@ pub mod report_ao;
 pub mod rng;
 pub mod scenes;
 pub mod trace;
+pub mod viewcells;
+pub mod viewcells_cli;
 pub mod walkthrough;
 
 pub use error::{Error, Result};

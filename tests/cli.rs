@@ -236,6 +236,47 @@ fn ao_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
 }
 
 #[test]
+fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
+    let dir = temp("viewcells");
+    let out = vislab(
+        &[
+            "viewcells",
+            "--scene",
+            "office",
+            "--scale",
+            "tiny",
+            "--samples",
+            "30000",
+            "--eval-samples",
+            "60000",
+            "--cells",
+            "60",
+            "--elementary",
+            "240",
+            "--out",
+            dir.to_str().unwrap(),
+            "--force",
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    for f in ["render_cost.csv", "render_cost.svg", "render_cost_ratio.png", "cut_avm.png"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["scene", "samples", "eval_samples", "methods"]);
+    let methods: Vec<&str> = v["methods"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(methods, ["avs", "avm", "kd-casm", "kd-lasm", "kd-vt", "bsp"]);
+    let fields: Vec<&str> = v["methods"]["avm"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(fields, ["cells", "render_cost", "build_s", "memory_bytes"]);
+    let cost = |m: &str| v["methods"][m]["render_cost"].as_f64().unwrap();
+    assert_eq!(v["methods"]["avm"]["cells"], 60);
+    assert!(cost("avm") < cost("kd-casm") && cost("avm") < cost("kd-lasm"), "{v}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn cull_rejects_bad_parameters() {
     for (args, expect) in [
         (&["--algorithms", "magic"][..], "unknown algorithm"),

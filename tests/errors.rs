@@ -190,6 +190,22 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
             vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--k2", "0", "--out", &out],
             "k1 and k2 must be at least 1",
         ),
+        (
+            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--samples", "0", "--out", &out],
+            "--samples 0: need at least one",
+        ),
+        (
+            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--cells", "0", "--out", &out],
+            "--cells 0: need at least one view cell",
+        ),
+        (
+            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--methods", "avs,voronoi", "--out", &out],
+            "--methods voronoi: unknown method",
+        ),
+        (
+            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--distribution", "sideways", "--out", &out],
+            "--distribution sideways: unknown distribution",
+        ),
         (vec!["bench", "teapot"], "bench teapot: unknown benchmark"),
         (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),
         (vec!["launch"], "unrecognized subcommand 'launch'"),

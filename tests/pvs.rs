@@ -3,7 +3,8 @@
 
 use glam::Vec3;
 use vislab::scenes::shapes::cuboid;
-use vislab_culling::pvs::avs::{subdivide, AvsParams, ObjectInfo};
+use vislab_culling::pvs::avs::{subdivide, AvsParams};
+use vislab_culling::pvs::bsp::ObjectInfo;
 use vislab_culling::pvs::render_cost::RenderCostModel;
 use vislab_culling::pvs::sampling::{Distribution, SceneRays};
 use vislab_raster::{Aabb, Material, Motion, Object, Scene};
@@ -109,7 +110,7 @@ fn no_segment_crosses_the_wall_and_the_first_split_separates_the_rooms() {
     let sees = |b: Aabb| -> Vec<u32> {
         let mut v: Vec<u32> = segs
             .iter()
-            .filter(|sg| vislab_culling::pvs::avs::clip(sg, &b).is_some())
+            .filter(|sg| vislab_culling::pvs::bsp::clip(sg, &b).is_some())
             .flat_map(|sg| sg.objects.into_iter().flatten())
             .collect();
         v.sort_unstable();
@@ -124,4 +125,83 @@ fn no_segment_crosses_the_wall_and_the_first_split_separates_the_rooms() {
     let (c1, c2) = (one.render_cost(&segs, &objects, &model), two.render_cost(&segs, &objects, &model));
     // Floor and wall stay in both PVSs; each cell drops the other room's two crates.
     assert!(c2 < 0.95 * c1, "one cell {c1}, two cells {c2}");
+}
+
+fn model() -> RenderCostModel {
+    RenderCostModel { a: 4.0, b: 0.003, c: 0.00016, width: 640, height: 480, fov_y: 1.0 }
+}
+
+fn infos(s: &Scene) -> Vec<ObjectInfo> {
+    s.objects
+        .iter()
+        .map(|o| ObjectInfo { triangles: o.mesh.triangle_count() as u64 * 1000, bounds: o.local_bounds })
+        .collect()
+}
+
+#[test]
+fn kd_casm_cycles_the_axes_and_kd_lasm_takes_the_longest() {
+    use vislab_culling::pvs::kd::{subdivide as kd, KdParams};
+    let (s, _) = rooms();
+    let cube = Aabb { min: Vec3::new(-4.0, 0.1, -4.0), max: Vec3::new(4.0, 8.1, 4.0) };
+    let segs = SceneRays::new(&s, 0).samples(Distribution::Mixture, &cube, 0, 2000);
+    let vc = kd(cube, &segs, &infos(&s), &model(), &KdParams::casm(8));
+    let volumes: Vec<f32> = vc.leaves().map(|c| (c.bounds.max - c.bounds.min).to_array().iter().product()).collect();
+    assert_eq!(volumes.len(), 8);
+    assert!(volumes.iter().all(|v| (v - 64.0).abs() < 1e-3), "octants {volumes:?}");
+    let long = Aabb { min: Vec3::new(-8.0, 0.1, -1.0), max: Vec3::new(8.0, 2.1, 1.0) };
+    let vc = kd(long, &segs, &infos(&s), &model(), &KdParams::lasm(4));
+    assert!(vc.leaves().all(|c| (c.bounds.max.x - c.bounds.min.x - 4.0).abs() < 1e-4), "x is cut first");
+}
+
+#[test]
+fn auto_partition_splits_at_the_largest_polygon_first() {
+    use vislab_culling::pvs::auto_bsp::{polygons, subdivide as bsp};
+    let (s, vs) = rooms();
+    let segs = SceneRays::new(&s, 0).samples(Distribution::Mixture, &vs, 0, 2000);
+    let polys = polygons(&s, 0);
+    assert!(polys.windows(2).all(|w| w[0].area >= w[1].area));
+    let vc = bsp(vs, &polys, &segs, &infos(&s), &model(), 2);
+    let x: Vec<f32> = vc.leaves().map(|c| c.bounds.max.x).collect();
+    // The wall's faces (x = 0 and 0.4, 4 × 10 m) are the largest polygons cutting the view space.
+    assert!(x.iter().any(|&v| v == 0.0 || v == 0.4), "{x:?}");
+}
+
+#[test]
+fn merging_keeps_cells_connected_and_cuts_at_every_count() {
+    use vislab_culling::pvs::avm::{merge, neighbours};
+    let (s, vs) = rooms();
+    let segs = SceneRays::new(&s, 0).samples(Distribution::Mixture, &vs, 0, 20_000);
+    let objects = infos(&s);
+    let vc = subdivide(vs, &segs, &objects, &model(), &AvsParams { max_cells: 40, ..AvsParams::default() });
+    let h = merge(&vc, &objects, &model());
+    let n = h.leaf_nodes.len();
+    assert_eq!(h.merges.len(), n - 1, "merges down to one cell");
+    let adjacent = neighbours(&vc, &h.leaf_nodes);
+    for cells in [1, 2, 5, 17, n] {
+        let groups = h.partition(cells);
+        assert_eq!(groups.iter().max().unwrap() + 1, cells);
+        // Every group is face-connected.
+        for g in 0..cells {
+            let members: Vec<usize> = (0..n).filter(|&i| groups[i] == g).collect();
+            let mut reached = vec![members[0]];
+            let mut k = 0;
+            while k < reached.len() {
+                let i = reached[k];
+                for &(a, b) in &adjacent {
+                    let other = if a == i {
+                        b
+                    } else if b == i {
+                        a
+                    } else {
+                        continue;
+                    };
+                    if groups[other] == g && !reached.contains(&other) {
+                        reached.push(other);
+                    }
+                }
+                k += 1;
+            }
+            assert_eq!(reached.len(), members.len(), "group {g} of {cells} is not connected");
+        }
+    }
 }

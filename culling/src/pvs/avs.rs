@@ -2,26 +2,23 @@
 //! view space, always split the leaf whose best plane reduces the expected render cost
 //! (eq. 3.1) most, with a 1% weight of the leaf's absolute cost against local minima.
 //! Candidate planes lie on the three axes at the end points of the visibility segments in
-//! the leaf (a random subset above a limit) and are evaluated by one sweep per axis that
-//! counts the objects seen on either side incrementally.
+//! the leaf (a subset above a limit) and are evaluated by one sweep per axis that counts
+//! the objects seen on either side incrementally.
 //!
-//! This first version splits with axis-aligned planes only, so cells stay boxes; during a
+//! This version splits with axis-aligned planes only, so cells stay boxes; during a
 //! sweep each object's cost r̄(O, V) is that of the leaf being split, and the children's
 //! costs are computed anew once the split is made.
 
+#[cfg(test)]
+use super::bsp::make_cell;
+use super::bsp::{clip, halves, object_cost, BspNode, Cell, ObjectInfo, ViewCells};
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
 use glam::Vec3;
+use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use vislab_raster::Aabb;
-
-/// What the cost model needs to know of an object.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ObjectInfo {
-    pub triangles: u64,
-    pub bounds: Aabb,
-}
 
 /// AV-S's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,123 +39,6 @@ impl Default for AvsParams {
     fn default() -> Self {
         AvsParams { max_cells: 1000, min_reduction: 1e-6, stagnation: 20, max_candidates: 64, absolute_weight: 0.01 }
     }
-}
-
-/// A node of the view space BSP tree.
-#[derive(Clone, Debug, PartialEq)]
-pub enum BspNode {
-    Leaf(Cell),
-    /// Split by the plane `axis` = `position`: `children[0]` below, `children[1]` above.
-    Inner {
-        axis: usize,
-        position: f32,
-        children: [usize; 2],
-    },
-}
-
-/// A view cell: its box, the construction segments through it and its PVS.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Cell {
-    pub bounds: Aabb,
-    pub segments: Vec<u32>,
-    /// Sorted object ids seen by the segments.
-    pub pvs: Vec<u32>,
-    /// r(PVS_V) in µs.
-    pub cost: f64,
-}
-
-/// A view space partition as a BSP tree (node 0 is the root).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ViewCells {
-    pub view_space: Aabb,
-    pub nodes: Vec<BspNode>,
-}
-
-impl ViewCells {
-    pub fn leaves(&self) -> impl Iterator<Item = &Cell> {
-        self.nodes.iter().filter_map(|n| match n {
-            BspNode::Leaf(c) => Some(c),
-            BspNode::Inner { .. } => None,
-        })
-    }
-
-    pub fn cell_count(&self) -> usize {
-        self.leaves().count()
-    }
-
-    /// The leaves a segment passes through (node indices).
-    pub fn leaves_of(&self, s: &Segment) -> Vec<usize> {
-        let mut out = vec![];
-        let mut stack = vec![0usize];
-        while let Some(i) = stack.pop() {
-            match &self.nodes[i] {
-                BspNode::Leaf(c) => {
-                    if clip(s, &c.bounds).is_some() {
-                        out.push(i);
-                    }
-                }
-                &BspNode::Inner { axis, position, children } => {
-                    let (lo, hi) = (s.a[axis].min(s.b[axis]), s.a[axis].max(s.b[axis]));
-                    if lo < position {
-                        stack.push(children[0]);
-                    }
-                    if hi > position {
-                        stack.push(children[1]);
-                    }
-                }
-            }
-        }
-        out.sort_unstable();
-        out
-    }
-
-    /// The expected render cost c_r (eq. 3.1, p(V) by volume) with PVSs from
-    /// `segments` — the construction samples, or separate evaluation samples.
-    pub fn render_cost(&self, segments: &[Segment], objects: &[ObjectInfo], model: &RenderCostModel) -> f64 {
-        let mut pvs: Vec<Vec<u32>> = vec![vec![]; self.nodes.len()];
-        for s in segments {
-            for leaf in self.leaves_of(s) {
-                pvs[leaf].extend(s.objects.iter().flatten());
-            }
-        }
-        let total = volume(&self.view_space);
-        let mut cost = 0.0;
-        for (i, n) in self.nodes.iter().enumerate() {
-            if let BspNode::Leaf(c) = n {
-                let p = &mut pvs[i];
-                p.sort_unstable();
-                p.dedup();
-                let r: f64 = p.iter().map(|&o| object_cost(objects, o, model, &c.bounds)).sum();
-                cost += volume(&c.bounds) / total * r;
-            }
-        }
-        cost
-    }
-}
-
-fn object_cost(objects: &[ObjectInfo], o: u32, model: &RenderCostModel, cell: &Aabb) -> f64 {
-    objects.get(o as usize).map_or(0.0, |info| model.object_cost(info.triangles, &info.bounds, cell))
-}
-
-/// The part of a segment inside a box, as its end points, if any.
-pub fn clip(s: &Segment, b: &Aabb) -> Option<(Vec3, Vec3)> {
-    let d = s.b - s.a;
-    let (mut t0, mut t1) = (0.0f32, 1.0f32);
-    for k in 0..3 {
-        if d[k].abs() < 1e-12 {
-            if s.a[k] < b.min[k] || s.a[k] > b.max[k] {
-                return None;
-            }
-            continue;
-        }
-        let (ta, tb) = ((b.min[k] - s.a[k]) / d[k], (b.max[k] - s.a[k]) / d[k]);
-        t0 = t0.max(ta.min(tb));
-        t1 = t1.min(ta.max(tb));
-        if t0 > t1 {
-            return None;
-        }
-    }
-    Some((s.a + d * t0, s.a + d * t1))
 }
 
 /// A leaf's best split: axis, position and the cost reduction (in Vol·µs).
@@ -203,85 +83,37 @@ pub fn subdivide(
     model: &RenderCostModel,
     params: &AvsParams,
 ) -> ViewCells {
-    let all: Vec<u32> =
-        (0..segments.len() as u32).filter(|&i| clip(&segments[i as usize], &view_space).is_some()).collect();
-    let root = make_cell(view_space, all, segments, objects, model);
-    let mut cells = ViewCells { view_space, nodes: vec![BspNode::Leaf(root)] };
+    let mut cells = ViewCells::new(view_space, segments, objects, model);
     let total_volume = volume(&view_space);
-    let mut total_cost = leaf_cost(&cells.nodes[0]) / total_volume;
+    let weighted = |c: &ViewCells, n: usize| c.leaf(n).map_or(0.0, |l| volume(&l.bounds) * l.cost);
+    let mut total_cost = weighted(&cells, 0) / total_volume;
     let mut queue = BinaryHeap::new();
     push(&mut queue, &cells.nodes, 0, segments, objects, model, params);
     let (mut leaves, mut stagnant) = (1usize, 0usize);
     while leaves < params.max_cells {
         let Some(Entry { node, split, .. }) = queue.pop() else { break };
-        let BspNode::Leaf(cell) = std::mem::replace(&mut cells.nodes[node], BspNode::Leaf(empty_cell())) else {
-            unreachable!("only leaves are queued")
-        };
-        let (below, above) = halves(&cell.bounds, split.axis, split.position);
-        let side = |keep: &dyn Fn(f32, f32) -> bool| -> Vec<u32> {
-            cell.segments
-                .iter()
-                .copied()
-                .filter(|&i| {
-                    clip(&segments[i as usize], &cell.bounds)
-                        .is_some_and(|(a, b)| keep(a[split.axis].min(b[split.axis]), a[split.axis].max(b[split.axis])))
-                })
-                .collect()
-        };
-        let back = make_cell(below, side(&|lo, _| lo < split.position), segments, objects, model);
-        let front = make_cell(above, side(&|_, hi| hi > split.position), segments, objects, model);
-        let before = volume(&cell.bounds) * cell.cost;
-        let after = volume(&back.bounds) * back.cost + volume(&front.bounds) * front.cost;
-        let (ib, ifr) = (cells.nodes.len(), cells.nodes.len() + 1);
-        cells.nodes.push(BspNode::Leaf(back));
-        cells.nodes.push(BspNode::Leaf(front));
-        cells.nodes[node] = BspNode::Inner { axis: split.axis, position: split.position, children: [ib, ifr] };
+        let before = weighted(&cells, node);
+        let children = cells.split(node, split.axis, split.position, segments, objects, model);
         leaves += 1;
-        let reduction = (before - after) / total_volume;
+        let reduction = (before - children.iter().map(|&c| weighted(&cells, c)).sum::<f64>()) / total_volume;
         total_cost -= reduction;
         stagnant = if reduction < params.min_reduction * total_cost.max(f64::MIN_POSITIVE) { stagnant + 1 } else { 0 };
         if stagnant >= params.stagnation {
             break;
         }
-        for child in [ib, ifr] {
-            push(&mut queue, &cells.nodes, child, segments, objects, model, params);
+        let [a, b] = children.map(|c| (c, cells.leaf(c)));
+        let (sa, sb) = rayon::join(
+            || a.1.and_then(|l| best_split(l, segments, objects, model, params)),
+            || b.1.and_then(|l| best_split(l, segments, objects, model, params)),
+        );
+        for (node, split) in [(a.0, sa), (b.0, sb)] {
+            if let (Some(split), Some(l)) = (split, cells.leaf(node)) {
+                let priority = split.reduction + params.absolute_weight * volume(&l.bounds) * l.cost;
+                queue.push(Entry { priority, node, split });
+            }
         }
     }
     cells
-}
-
-fn empty_cell() -> Cell {
-    Cell { bounds: Aabb { min: Vec3::ZERO, max: Vec3::ZERO }, segments: vec![], pvs: vec![], cost: 0.0 }
-}
-
-fn leaf_cost(n: &BspNode) -> f64 {
-    match n {
-        BspNode::Leaf(c) => volume(&c.bounds) * c.cost,
-        BspNode::Inner { .. } => 0.0,
-    }
-}
-
-/// The two halves of a box cut at `axis` = `position`.
-fn halves(b: &Aabb, axis: usize, position: f32) -> (Aabb, Aabb) {
-    let (mut below, mut above) = (*b, *b);
-    below.max[axis] = position;
-    above.min[axis] = position;
-    (below, above)
-}
-
-/// A cell with its PVS and r(PVS).
-fn make_cell(
-    bounds: Aabb,
-    segs: Vec<u32>,
-    segments: &[Segment],
-    objects: &[ObjectInfo],
-    model: &RenderCostModel,
-) -> Cell {
-    let mut pvs: Vec<u32> = segs.iter().flat_map(|&i| segments[i as usize].objects.into_iter().flatten()).collect();
-    pvs.sort_unstable();
-    pvs.dedup();
-    let cost = pvs.iter().map(|&o| object_cost(objects, o, model, &bounds)).sum();
-    Cell { bounds, segments: segs, pvs, cost }
 }
 
 /// Queues leaf `node` with its best split, if it has one.
@@ -324,11 +156,29 @@ fn best_split(
         })
         .collect();
     let parent = volume(&cell.bounds) * cell.cost;
+    let per_axis: Vec<Option<Split>> =
+        (0..3usize).into_par_iter().map(|axis| axis_split(cell, &clipped, &cost, parent, axis, params)).collect();
+    // The first axis wins ties, as a sequential scan would.
+    per_axis.into_iter().flatten().fold(None, |best: Option<Split>, s| match best {
+        Some(b) if b.reduction >= s.reduction => Some(b),
+        _ => Some(s),
+    })
+}
+
+/// The best split of `cell` on one axis: a sweep over the candidate planes.
+fn axis_split(
+    cell: &Cell,
+    clipped: &[(Vec3, Vec3, [Option<usize>; 2])],
+    cost: &[f64],
+    parent: f64,
+    axis: usize,
+    params: &AvsParams,
+) -> Option<Split> {
     let mut best: Option<Split> = None;
-    for axis in 0..3 {
+    {
         let (lo_b, hi_b) = (cell.bounds.min[axis], cell.bounds.max[axis]);
         if hi_b - lo_b <= 1e-5 * (1.0 + hi_b.abs()) {
-            continue;
+            return None;
         }
         let mut candidates: Vec<f32> =
             clipped.iter().flat_map(|(a, b, _)| [a[axis], b[axis]]).filter(|&x| x > lo_b && x < hi_b).collect();

@@ -4,8 +4,16 @@
 //! - [`sampling`] — visibility segments from forward and backward rays (3.2), with empty
 //!   view space detection (fig. 3.2) and the sample distributions of 3.2.1;
 //! - [`render_cost`] — the render cost model c_r = Σ p(V)·r(PVS_V) (eq. 3.1, 3.3.1);
-//! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1).
+//! - [`bsp`] — the view space partition (a BSP tree of box cells) and c_r evaluation;
+//! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1);
+//! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
+//! - [`kd`] and [`auto_bsp`] — the baselines KD-CASM, KD-LASM, KD-VT and the
+//!   auto-partition BSP (3.4.5.3).
 
+pub mod auto_bsp;
+pub mod avm;
 pub mod avs;
+pub mod bsp;
+pub mod kd;
 pub mod render_cost;
 pub mod sampling;

@@ -1,0 +1,358 @@
+//! The view cell experiment (`vislab viewcells`, thesis 3.4.5): global visibility sampling,
+//! then AV-S, AV-M and the baselines at equal cell counts, each judged by its expected
+//! render cost with separate evaluation samples.
+
+use crate::charts::{self, Chart, Series};
+use crate::error::{Error, Result};
+use crate::experiment::OutDir;
+use crate::scenes::LoadedScene;
+use serde_json::{json, Map};
+use std::time::Instant;
+use vislab_culling::pvs::auto_bsp;
+use vislab_culling::pvs::avm::{self, MergeHistory};
+use vislab_culling::pvs::avs::{self, AvsParams};
+use vislab_culling::pvs::bsp::{ObjectInfo, ViewCells};
+use vislab_culling::pvs::kd::{self, KdParams, Order};
+use vislab_culling::pvs::render_cost::RenderCostModel;
+use vislab_culling::pvs::sampling::{Distribution, SceneRays};
+use vislab_raster::Aabb;
+
+/// The construction methods, by their names in the thesis.
+pub const METHODS: [&str; 6] = ["avs", "avm", "kd-casm", "kd-lasm", "kd-vt", "bsp"];
+
+/// Everything one run needs.
+pub struct ViewCellSetup<'a> {
+    pub scene: &'a LoadedScene,
+    pub view_space: Aabb,
+    pub samples: u32,
+    pub eval_samples: u32,
+    pub cells: usize,
+    /// Elementary cells AV-M merges from (made by AV-S).
+    pub elementary: usize,
+    pub methods: Vec<String>,
+    pub distribution: Distribution,
+    pub model: RenderCostModel,
+    /// KD-VT's PVS termination threshold (entries).
+    pub vt_threshold: usize,
+}
+
+/// One method's result.
+pub struct MethodResult {
+    pub name: String,
+    pub cells: usize,
+    pub render_cost: f64,
+    pub build_s: f64,
+    pub memory_bytes: u64,
+    /// (cells, render cost with evaluation samples) along the construction.
+    pub curve: Vec<(usize, f64)>,
+}
+
+/// The view space of a scene: its bounds at frame 0 (interiors of solids are excluded by
+/// the sampling's empty-space detection).
+pub fn default_view_space(s: &LoadedScene) -> Aabb {
+    s.scene.bounds(0)
+}
+
+/// What the cost model needs of each object of the scene (at frame 0).
+pub fn objects(s: &LoadedScene) -> Vec<ObjectInfo> {
+    s.scene
+        .objects
+        .iter()
+        .map(|o| ObjectInfo { triangles: o.mesh.triangle_count() as u64, bounds: o.bounds(0) })
+        .collect()
+}
+
+/// Checks the parameters; errors name the option.
+pub fn validate(setup: &ViewCellSetup<'_>) -> Result<()> {
+    if setup.samples == 0 {
+        return Err(Error::new("--samples 0", "need at least one construction sample"));
+    }
+    if setup.eval_samples == 0 {
+        return Err(Error::new("--eval-samples 0", "need at least one evaluation sample"));
+    }
+    if setup.cells == 0 {
+        return Err(Error::new("--cells 0", "need at least one view cell"));
+    }
+    if setup.scene.scene.triangle_count() == 0 {
+        return Err(Error::new(format!("--scene {}", setup.scene.scene.name), "the scene has no triangles"));
+    }
+    let e = setup.view_space.max - setup.view_space.min;
+    if !(e.min_element() > 0.0 && e.is_finite()) {
+        return Err(Error::new("view space", format!("degenerate box {:?}", setup.view_space)));
+    }
+    for m in &setup.methods {
+        if !METHODS.contains(&m.as_str()) {
+            return Err(Error::new(
+                format!("--methods {m}"),
+                format!("unknown method (expected {})", METHODS.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Cell counts along each method's curve: halvings of the target down to 1/32 of it.
+fn counts(cells: usize) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..6).map(|k| (cells >> k).max(1)).collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// A run's results, AV-M's elementary cells and merge history, and the timings of thesis
+/// table 3.1 (construction and evaluation sampling, AV-S to the elementary cells, merging).
+pub struct ViewCellRun {
+    pub results: Vec<MethodResult>,
+    pub elementary: ViewCells,
+    pub history: MergeHistory,
+    pub sampling_s: f64,
+    pub subdivision_s: f64,
+    pub merging_s: f64,
+}
+
+/// Runs every method; `progress` names each step as it starts.
+pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCellRun> {
+    validate(setup)?;
+    progress("sampling");
+    let t = Instant::now();
+    let rays = SceneRays::new(&setup.scene.scene, 0);
+    let vs = setup.view_space;
+    let segments = rays.samples(setup.distribution, &vs, 0, setup.samples);
+    // Evaluation samples continue the sequence: none is a construction sample.
+    let eval = rays.samples(setup.distribution, &vs, setup.samples, setup.eval_samples);
+    let sampling_s = t.elapsed().as_secs_f64();
+    let objects = objects(setup.scene);
+    let model = &setup.model;
+    let mut results = vec![];
+    let curve_of = |vc: &ViewCells| -> Vec<(usize, f64)> {
+        counts(setup.cells)
+            .into_iter()
+            .filter(|&n| n <= vc.split_order.len() + 1)
+            .map(|n| {
+                let (leaves, groups) = vc.prefix(n - 1);
+                (n, vc.grouped_render_cost(&leaves, &groups, &eval, &objects, model))
+            })
+            .collect()
+    };
+    let finish = |name: &str, vc: &ViewCells, build_s: f64| MethodResult {
+        name: name.to_string(),
+        cells: vc.cell_count(),
+        render_cost: vc.render_cost(&eval, &objects, model),
+        build_s: sampling_s + build_s,
+        memory_bytes: vc.memory_bytes(),
+        curve: curve_of(vc),
+    };
+    // AV-S to the elementary count: AV-M merges those; AV-S itself is cut at `cells`.
+    progress("avs");
+    let t = Instant::now();
+    let avs_params = AvsParams { max_cells: setup.elementary.max(setup.cells), ..AvsParams::default() };
+    let elementary = avs::subdivide(vs, &segments, &objects, model, &avs_params);
+    let avs_s = t.elapsed().as_secs_f64();
+    progress("avm");
+    let t = Instant::now();
+    let history = avm::merge(&elementary, &objects, model);
+    let avm_s = t.elapsed().as_secs_f64();
+    for name in &setup.methods {
+        progress(name);
+        let t = Instant::now();
+        let r = match name.as_str() {
+            "avs" => {
+                let cut =
+                    avs::subdivide(vs, &segments, &objects, model, &AvsParams { max_cells: setup.cells, ..avs_params });
+                finish("avs", &cut, t.elapsed().as_secs_f64())
+            }
+            "avm" => {
+                let leaves = &history.leaf_nodes;
+                let at =
+                    |n: usize| elementary.grouped_render_cost(leaves, &history.partition(n), &eval, &objects, model);
+                let groups = history.partition(setup.cells);
+                let cells = groups.iter().copied().max().map_or(0, |g| g + 1);
+                MethodResult {
+                    name: "avm".into(),
+                    cells,
+                    render_cost: at(setup.cells),
+                    build_s: sampling_s + avs_s + avm_s,
+                    memory_bytes: merged_memory(&elementary, leaves, &groups, cells),
+                    curve: counts(setup.cells).into_iter().map(|n| (n, at(n))).collect(),
+                }
+            }
+            "kd-casm" => finish(
+                name,
+                &kd::subdivide(vs, &segments, &objects, model, &KdParams::casm(setup.cells)),
+                t.elapsed().as_secs_f64(),
+            ),
+            "kd-lasm" => finish(
+                name,
+                &kd::subdivide(vs, &segments, &objects, model, &KdParams::lasm(setup.cells)),
+                t.elapsed().as_secs_f64(),
+            ),
+            "kd-vt" => {
+                let p = KdParams::vt(setup.cells, setup.vt_threshold, Order::DepthFirst);
+                finish(name, &kd::subdivide(vs, &segments, &objects, model, &p), t.elapsed().as_secs_f64())
+            }
+            "bsp" => {
+                let polygons = auto_bsp::polygons(&setup.scene.scene, 0);
+                let vc = auto_bsp::subdivide(vs, &polygons, &segments, &objects, model, setup.cells);
+                finish(name, &vc, t.elapsed().as_secs_f64())
+            }
+            _ => unreachable!("validated"),
+        };
+        results.push(r);
+    }
+    Ok(ViewCellRun { results, elementary, history, sampling_s, subdivision_s: avs_s, merging_s: avm_s })
+}
+
+/// PVS storage of a merged partition: 4 bytes per entry of each merged cell's PVS.
+fn merged_memory(cells: &ViewCells, leaves: &[usize], groups: &[usize], count: usize) -> u64 {
+    let mut pvs: Vec<Vec<u32>> = vec![vec![]; count];
+    for (&n, &g) in leaves.iter().zip(groups) {
+        if let Some(c) = cells.leaf(n) {
+            pvs[g].extend(&c.pvs);
+        }
+    }
+    pvs.iter_mut()
+        .map(|p| {
+            p.sort_unstable();
+            p.dedup();
+            4 * p.len() as u64
+        })
+        .sum()
+}
+
+/// Writes summary.json, render_cost.csv and the charts.
+pub fn write_outputs(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun) -> Result<()> {
+    let results = &run.results;
+    out.write_json(
+        "timings.json",
+        &json!({
+            "sampling_s": run.sampling_s,
+            "subdivision_s": run.subdivision_s,
+            "elementary_cells": run.elementary.cell_count(),
+            "merging_s": run.merging_s,
+        }),
+    )?;
+    let mut methods = Map::new();
+    for r in results {
+        methods.insert(
+            r.name.clone(),
+            json!({"cells": r.cells, "render_cost": r.render_cost, "build_s": r.build_s, "memory_bytes": r.memory_bytes}),
+        );
+    }
+    let summary = json!({
+        "scene": setup.scene.scene.name,
+        "samples": setup.samples,
+        "eval_samples": setup.eval_samples,
+        "methods": methods,
+    });
+    out.write_json("summary.json", &summary)?;
+    let rows: Vec<Vec<String>> = results
+        .iter()
+        .flat_map(|r| r.curve.iter().map(|(n, c)| vec![r.name.clone(), n.to_string(), format!("{c:.4}")]))
+        .collect();
+    out.write_csv("render_cost.csv", &["method", "cells", "render_cost_us"], &rows)?;
+    let title = format!("{}: expected render cost against view cells (fig. 3.8)", setup.scene.scene.name);
+    let series: Vec<Series> = results
+        .iter()
+        .map(|r| Series { label: r.name.clone(), points: r.curve.iter().map(|&(n, c)| (n as f64, c)).collect() })
+        .collect();
+    charts::save(
+        out,
+        "render_cost",
+        &Chart::Line {
+            title,
+            x_label: "view cells".into(),
+            y_label: "expected render cost (µs)".into(),
+            series: series.clone(),
+        },
+    )?;
+    if let Some(avm) = results.iter().find(|r| r.name == "avm") {
+        let ratio: Vec<Series> = series
+            .iter()
+            .map(|s| Series {
+                label: s.label.clone(),
+                points: s
+                    .points
+                    .iter()
+                    .filter_map(|&(n, c)| avm.curve.iter().find(|p| p.0 as f64 == n).map(|p| (n, c / p.1)))
+                    .collect(),
+            })
+            .collect();
+        charts::save(
+            out,
+            "render_cost_ratio",
+            &Chart::Line {
+                title: format!("{}: render cost relative to AV-M (fig. 3.8)", setup.scene.scene.name),
+                x_label: "view cells".into(),
+                y_label: "render cost / AV-M's".into(),
+                series: ratio,
+            },
+        )?;
+    }
+    Ok(())
+}
+
+/// A horizontal cut through AV-M's `count` view cells at height `y` (fig. 3.3, 3.6): each
+/// cell coloured by its render cost r(PVS) from the construction samples, from blue
+/// (cheapest) to yellow (most expensive); boundaries black.
+pub fn cut_image(
+    cells: &ViewCells,
+    history: &MergeHistory,
+    objects: &[ObjectInfo],
+    model: &RenderCostModel,
+    count: usize,
+    y: f32,
+    width: u32,
+) -> (u32, u32, Vec<[u8; 3]>) {
+    let vs = cells.view_space;
+    let e = vs.max - vs.min;
+    let height = ((width as f32 * e.z / e.x).round() as u32).clamp(1, 4096);
+    let groups = history.partition(count);
+    let mut group_of_node = vec![usize::MAX; cells.nodes.len()];
+    for (&n, &g) in history.leaf_nodes.iter().zip(&groups) {
+        group_of_node[n] = g;
+    }
+    let groups_n = groups.iter().copied().max().map_or(0, |g| g + 1);
+    let mut pvs: Vec<Vec<u32>> = vec![vec![]; groups_n];
+    let mut bounds: Vec<Option<Aabb>> = vec![None; groups_n];
+    for (&n, &g) in history.leaf_nodes.iter().zip(&groups) {
+        if let Some(c) = cells.leaf(n) {
+            pvs[g].extend(&c.pvs);
+            bounds[g] = Some(
+                bounds[g].map_or(c.bounds, |b| Aabb { min: b.min.min(c.bounds.min), max: b.max.max(c.bounds.max) }),
+            );
+        }
+    }
+    let cost: Vec<f64> = pvs
+        .iter_mut()
+        .zip(&bounds)
+        .map(|(p, b)| {
+            p.sort_unstable();
+            p.dedup();
+            let b = b.unwrap_or(vs);
+            p.iter().map(|&o| vislab_culling::pvs::bsp::object_cost(objects, o, model, &b)).sum()
+        })
+        .collect();
+    let (lo, hi) = cost.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &c| (a.min(c), b.max(c)));
+    let at = |px: u32, pz: u32| {
+        let p = glam::Vec3::new(
+            vs.min.x + (px as f32 + 0.5) / width as f32 * e.x,
+            y,
+            vs.min.z + (pz as f32 + 0.5) / height as f32 * e.z,
+        );
+        group_of_node[cells.locate(p)]
+    };
+    let mut pixels = Vec::with_capacity((width * height) as usize);
+    for pz in 0..height {
+        for px in 0..width {
+            let g = at(px, pz);
+            let edge = (px + 1 < width && at(px + 1, pz) != g) || (pz + 1 < height && at(px, pz + 1) != g);
+            if edge || g == usize::MAX {
+                pixels.push([0, 0, 0]);
+                continue;
+            }
+            let t = ((cost[g] - lo) / (hi - lo).max(1e-9)) as f32;
+            pixels.push([(30.0 + 225.0 * t) as u8, (60.0 + 160.0 * t) as u8, (200.0 * (1.0 - t)) as u8]);
+        }
+    }
+    (width, height, pixels)
+}

@@ -1,0 +1,103 @@
+//! `vislab viewcells`: its options and the run.
+
+use crate::cli::{OutArgs, SceneArgs};
+use crate::error::{Error, Result};
+use crate::viewcells::{cut_image, default_view_space, write_outputs, ViewCellSetup, METHODS};
+use clap::Args;
+use vislab_culling::pvs::render_cost::RenderCostModel;
+use vislab_culling::pvs::sampling::Distribution;
+
+/// Options of `vislab viewcells`.
+#[derive(Args, Debug, Clone)]
+pub struct ViewcellsArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Construction samples (visibility segments are cast from them).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub samples: u32,
+    /// Evaluation samples, separate from the construction samples.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub eval_samples: u32,
+    /// View cells of every method.
+    #[arg(long, default_value_t = 1000)]
+    pub cells: usize,
+    /// Elementary cells AV-S makes for AV-M to merge from.
+    #[arg(long, default_value_t = 5000)]
+    pub elementary: usize,
+    /// Comma-separated: avs, avm, kd-casm, kd-lasm, kd-vt, bsp.
+    #[arg(long, default_value = "avs,avm,kd-casm,kd-lasm,kd-vt,bsp", value_delimiter = ',')]
+    pub methods: Vec<String>,
+    /// Sample distribution: point-direction, two-point, object-surface or mixture.
+    #[arg(long, default_value = "mixture")]
+    pub distribution: String,
+    /// Cost profile whose draw, triangle and fragment costs give r̄'s constants.
+    #[arg(long, default_value = "gf8800")]
+    pub profile: String,
+    /// KD-VT stops splitting cells whose PVS has fewer entries.
+    #[arg(long, default_value_t = 50)]
+    pub vt_threshold: usize,
+    /// Height of the horizontal cut picture above the view space's floor.
+    #[arg(long, default_value_t = 1.7)]
+    pub cut_height: f32,
+    #[command(flatten)]
+    pub output: OutArgs,
+}
+
+/// Parses the options, runs the experiment and writes its outputs.
+pub fn run(a: &ViewcellsArgs) -> Result<()> {
+    let distribution = Distribution::parse(&a.distribution).ok_or_else(|| {
+        Error::new(
+            format!("--distribution {}", a.distribution),
+            "unknown distribution (expected point-direction, two-point, object-surface or mixture)",
+        )
+    })?;
+    let profile = crate::profiles::load(&a.profile)?;
+    let s = a.scene.load()?;
+    let setup = ViewCellSetup {
+        scene: &s,
+        view_space: default_view_space(&s),
+        samples: a.samples,
+        eval_samples: a.eval_samples,
+        cells: a.cells,
+        elementary: a.elementary,
+        methods: a.methods.clone(),
+        distribution,
+        model: RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians()),
+        vt_threshold: a.vt_threshold,
+    };
+    crate::viewcells::validate(&setup)?;
+    let dir = a.output.create()?;
+    let bar = crate::experiment::progress(0, "viewcells");
+    let run = crate::viewcells::run(&setup, &|step| bar.set_message(step.to_string()))?;
+    bar.finish_and_clear();
+    write_outputs(&dir, &setup, &run)?;
+    let y = setup.view_space.min.y + a.cut_height;
+    let objects = crate::viewcells::objects(&s);
+    let (w, h, px) = cut_image(&run.elementary, &run.history, &objects, &setup.model, a.cells, y, 800);
+    vislab_raster::images::write_png(&dir.path("cut_avm.png")?, w, h, &px).map_err(|e| Error::new("cut_avm.png", e))?;
+    crate::say!(
+        "sampling {:.2} s ({} + {} samples), AV-S subdivision {:.2} s ({} cells), merging {:.2} s",
+        run.sampling_s,
+        a.samples,
+        a.eval_samples,
+        run.subdivision_s,
+        run.elementary.cell_count(),
+        run.merging_s
+    );
+    for r in &run.results {
+        crate::say!(
+            "{:>8}: {:>6} cells  render cost {:10.2} µs  build {:6.2} s  PVS memory {:>10} bytes",
+            r.name,
+            r.cells,
+            r.render_cost,
+            r.build_s,
+            r.memory_bytes
+        );
+    }
+    crate::say!(
+        "wrote summary.json, render_cost.csv, charts and cut_avm.png to {} (methods: {})",
+        dir.root().display(),
+        METHODS.join(", ")
+    );
+    Ok(())
+}
