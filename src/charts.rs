@@ -39,6 +39,15 @@ pub enum Chart {
         values: Vec<f64>,
         bins: usize,
     },
+    /// A histogram whose bars sum weights (e.g. volume) rather than count values.
+    WeightedHistogram {
+        title: String,
+        x_label: String,
+        y_label: String,
+        /// (value, weight) per series, one colour each.
+        series: Vec<(String, Vec<(f64, f64)>)>,
+        bins: usize,
+    },
 }
 
 /// Registers the embedded font with plotters (once).
@@ -120,6 +129,36 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 let x0 = lo + i as f64 * width;
                 Rectangle::new([(x0, 0), (x0 + width, n)], BLUE.mix(0.6).filled())
             }))?;
+        }
+        Chart::WeightedHistogram { title, x_label, y_label, series, bins } => {
+            let bins = (*bins).max(1);
+            let all = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+            let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = if lo.is_finite() { (lo, if hi > lo { hi } else { lo + 1.0 }) } else { (0.0, 1.0) };
+            let width = (hi - lo) / bins as f64;
+            let sums: Vec<Vec<f64>> = series
+                .iter()
+                .map(|(_, pts)| {
+                    let mut v = vec![0.0; bins];
+                    for &(x, w) in pts {
+                        v[(((x - lo) / width) as usize).min(bins - 1)] += w;
+                    }
+                    v
+                })
+                .collect();
+            let top = sums.iter().flatten().copied().fold(0.0, f64::max).max(1e-12);
+            let mut c = axes(root, title, x_label, y_label, lo..hi, 0.0..top * 1.1)?;
+            let n = series.len().max(1) as f64;
+            for (k, ((label, _), v)) in series.iter().zip(&sums).enumerate() {
+                let color = Palette99::pick(k).to_rgba();
+                c.draw_series(v.iter().enumerate().map(|(i, &h)| {
+                    let x0 = lo + i as f64 * width + k as f64 * width / n;
+                    Rectangle::new([(x0, 0.0), (x0 + width / n, h)], color.filled())
+                }))?
+                .label(label)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled()));
+            }
+            c.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
         }
     }
     Ok(())

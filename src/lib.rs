@@ -38,6 +38,7 @@ pub mod profiles;
 pub mod render;
 pub mod report;
 pub mod report_ao;
+pub mod report_viewcells;
 pub mod rng;
 pub mod scenes;
 pub mod trace;

@@ -103,6 +103,8 @@ fn counts(cells: usize) -> Vec<usize> {
 /// table 3.1 (construction and evaluation sampling, AV-S to the elementary cells, merging).
 pub struct ViewCellRun {
     pub results: Vec<MethodResult>,
+    pub segments: Vec<vislab_culling::pvs::sampling::Segment>,
+    pub eval: Vec<vislab_culling::pvs::sampling::Segment>,
     pub elementary: ViewCells,
     pub history: MergeHistory,
     pub sampling_s: f64,
@@ -199,7 +201,7 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
         };
         results.push(r);
     }
-    Ok(ViewCellRun { results, elementary, history, sampling_s, subdivision_s: avs_s, merging_s: avm_s })
+    Ok(ViewCellRun { results, segments, eval, elementary, history, sampling_s, subdivision_s: avs_s, merging_s: avm_s })
 }
 
 /// PVS storage of a merged partition: 4 bytes per entry of each merged cell's PVS.
@@ -288,6 +290,124 @@ pub fn write_outputs(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun)
             },
         )?;
     }
+    Ok(())
+}
+
+/// The studies of thesis 3.4.5: stability over construction sample counts (fig. 3.7), the
+/// render cost over volume histogram of AV-M and breadth-first KD-VT (fig. 3.10), and
+/// merging applied to a KD-VT subdivision (fig. 3.11 left). Writes studies.csv and charts.
+pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, progress: &dyn Fn(&str)) -> Result<()> {
+    let rays = SceneRays::new(&setup.scene.scene, 0);
+    let objects = objects(setup.scene);
+    let (vs, model) = (setup.view_space, &setup.model);
+    let curve = |cells: &ViewCells, h: &MergeHistory| -> Vec<(f64, f64)> {
+        counts(setup.cells)
+            .into_iter()
+            .map(|n| (n as f64, cells.grouped_render_cost(&h.leaf_nodes, &h.partition(n), &run.eval, &objects, model)))
+            .collect()
+    };
+    let mut rows = vec![];
+    let mut stability = vec![];
+    let mut sample_counts = vec![50_000u32.min(setup.samples), 200_000u32.min(setup.samples), setup.samples];
+    sample_counts.dedup();
+    for n in sample_counts {
+        progress(&format!("stability {n}"));
+        let segs = rays.samples(setup.distribution, &vs, 0, n);
+        let params = AvsParams { max_cells: setup.elementary.max(setup.cells), ..AvsParams::default() };
+        let cells = avs::subdivide(vs, &segs, &objects, model, &params);
+        let points = curve(&cells, &avm::merge(&cells, &objects, model));
+        rows.extend(
+            points
+                .iter()
+                .map(|&(c, r)| vec!["stability".into(), format!("avm {n} samples"), c.to_string(), format!("{r:.4}")]),
+        );
+        stability.push(Series { label: format!("AV-M, {n} samples"), points });
+    }
+    let name = &setup.scene.scene.name;
+    charts::save(
+        out,
+        "stability",
+        &Chart::Line {
+            title: format!("{name}: AV-M with different construction sample counts (fig. 3.7)"),
+            x_label: "view cells".into(),
+            y_label: "expected render cost (µs)".into(),
+            series: stability,
+        },
+    )?;
+    progress("histogram");
+    let total = vislab_culling::pvs::render_cost::volume(&vs);
+    let weighted = |costs: Vec<(f64, f64)>| costs.into_iter().map(|(v, r)| (r, v / total)).collect::<Vec<_>>();
+    let avm_costs = weighted(run.elementary.grouped_costs(
+        &run.history.leaf_nodes,
+        &run.history.partition(setup.cells),
+        &run.eval,
+        &objects,
+        model,
+    ));
+    let vt_bf = kd::subdivide(
+        vs,
+        &run.segments,
+        &objects,
+        model,
+        &KdParams::vt(setup.cells, setup.vt_threshold, Order::BreadthFirst),
+    );
+    let leaves = vt_bf.leaf_nodes();
+    let identity: Vec<usize> = (0..leaves.len()).collect();
+    let vt_costs = weighted(vt_bf.grouped_costs(&leaves, &identity, &run.eval, &objects, model));
+    for (m, c) in [("avm", &avm_costs), ("kd-vt-bf", &vt_costs)] {
+        rows.extend(
+            c.iter().map(|&(r, w)| vec!["histogram".into(), m.to_string(), format!("{w:.6}"), format!("{r:.4}")]),
+        );
+    }
+    charts::save(
+        out,
+        "cost_histogram",
+        &Chart::WeightedHistogram {
+            title: format!("{name}: render cost over view space volume, {} cells (fig. 3.10)", setup.cells),
+            x_label: "render cost of the view cell (µs)".into(),
+            y_label: "share of view space volume".into(),
+            series: vec![("AV-M".into(), avm_costs), ("KD-VT breadth-first".into(), vt_costs)],
+            bins: 30,
+        },
+    )?;
+    progress("kd-vt merging");
+    let vt_elem = kd::subdivide(
+        vs,
+        &run.segments,
+        &objects,
+        model,
+        &KdParams::vt(setup.elementary, setup.vt_threshold, Order::BreadthFirst),
+    );
+    let vt_merged = curve(&vt_elem, &avm::merge(&vt_elem, &objects, model));
+    let vt_plain: Vec<(f64, f64)> = counts(setup.cells)
+        .into_iter()
+        .filter(|&n| n <= vt_bf.split_order.len() + 1)
+        .map(|n| {
+            let (l, g) = vt_bf.prefix(n - 1);
+            (n as f64, vt_bf.grouped_render_cost(&l, &g, &run.eval, &objects, model))
+        })
+        .collect();
+    let avm_curve = curve(&run.elementary, &run.history);
+    for (m, c) in [("kd-vt-bf", &vt_plain), ("kd-vt-bf merged", &vt_merged), ("avm", &avm_curve)] {
+        rows.extend(
+            c.iter().map(|&(n, r)| vec!["kdvt_merging".into(), m.to_string(), n.to_string(), format!("{r:.4}")]),
+        );
+    }
+    charts::save(
+        out,
+        "kdvt_merging",
+        &Chart::Line {
+            title: format!("{name}: merging applied to a KD-VT subdivision (fig. 3.11 left)"),
+            x_label: "view cells".into(),
+            y_label: "expected render cost (µs)".into(),
+            series: vec![
+                Series { label: "KD-VT breadth-first".into(), points: vt_plain },
+                Series { label: "KD-VT + merging".into(), points: vt_merged },
+                Series { label: "AV-M".into(), points: avm_curve },
+            ],
+        },
+    )?;
+    out.write_csv("studies.csv", &["study", "series", "x", "render_cost_us"], &rows)?;
     Ok(())
 }
 

@@ -36,6 +36,10 @@ pub struct ViewcellsArgs {
     /// KD-VT stops splitting cells whose PVS has fewer entries.
     #[arg(long, default_value_t = 50)]
     pub vt_threshold: usize,
+    /// Also run the studies: stability over sample counts (fig. 3.7), the render cost over
+    /// volume histogram (fig. 3.10) and merging of a KD-VT subdivision (fig. 3.11 left).
+    #[arg(long)]
+    pub studies: bool,
     /// Height of the horizontal cut picture above the view space's floor.
     #[arg(long, default_value_t = 1.7)]
     pub cut_height: f32,
@@ -69,8 +73,11 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
     let dir = a.output.create()?;
     let bar = crate::experiment::progress(0, "viewcells");
     let run = crate::viewcells::run(&setup, &|step| bar.set_message(step.to_string()))?;
-    bar.finish_and_clear();
     write_outputs(&dir, &setup, &run)?;
+    if a.studies {
+        crate::viewcells::run_studies(&dir, &setup, &run, &|step| bar.set_message(step.to_string()))?;
+    }
+    bar.finish_and_clear();
     let y = setup.view_space.min.y + a.cut_height;
     let objects = crate::viewcells::objects(&s);
     let (w, h, px) = cut_image(&run.elementary, &run.history, &objects, &setup.model, a.cells, y, 800);

@@ -105,6 +105,20 @@ impl ViewCells {
         objects: &[ObjectInfo],
         model: &RenderCostModel,
     ) -> f64 {
+        let total = volume(&self.view_space);
+        self.grouped_costs(leaves, group_of, segments, objects, model).iter().map(|&(v, r)| v / total * r).sum()
+    }
+
+    /// Per group of leaves (as in [`ViewCells::grouped_render_cost`]): its volume and its
+    /// render cost r(PVS) in µs with PVSs from `segments`.
+    pub fn grouped_costs(
+        &self,
+        leaves: &[usize],
+        group_of: &[usize],
+        segments: &[Segment],
+        objects: &[ObjectInfo],
+        model: &RenderCostModel,
+    ) -> Vec<(f64, f64)> {
         let groups = group_of.iter().copied().max().map_or(0, |g| g + 1);
         let mut node_group = vec![usize::MAX; self.nodes.len()];
         for (&n, &g) in leaves.iter().zip(group_of) {
@@ -119,24 +133,21 @@ impl ViewCells {
             .collect();
         seen.par_sort_unstable();
         seen.dedup();
-        let mut volume_of = vec![0.0f64; groups];
+        let mut out = vec![(0.0f64, 0.0f64); groups];
         let mut bounds_of: Vec<Option<Aabb>> = vec![None; groups];
         for (&n, &g) in leaves.iter().zip(group_of) {
             if let Some(c) = self.leaf(n) {
-                volume_of[g] += volume(&c.bounds);
+                out[g].0 += volume(&c.bounds);
                 bounds_of[g] = Some(match bounds_of[g] {
                     Some(b) => Aabb { min: b.min.min(c.bounds.min), max: b.max.max(c.bounds.max) },
                     None => c.bounds,
                 });
             }
         }
-        let total = volume(&self.view_space);
-        seen.iter()
-            .filter(|&&(g, _)| g != usize::MAX)
-            .map(|&(g, o)| {
-                volume_of[g] / total * object_cost(objects, o, model, &bounds_of[g].unwrap_or(self.view_space))
-            })
-            .sum()
+        for &(g, o) in seen.iter().filter(|&&(g, _)| g != usize::MAX) {
+            out[g].1 += object_cost(objects, o, model, &bounds_of[g].unwrap_or(self.view_space));
+        }
+        out
     }
 }
 
