@@ -231,6 +231,8 @@ pub fn write_outputs(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun)
             "subdivision_s": run.subdivision_s,
             "elementary_cells": run.elementary.cell_count(),
             "merging_s": run.merging_s,
+            "hierarchy_pvs_entries": run.history.initial_entries,
+            "hierarchy_compressed_entries": run.history.compressed_entries(&run.elementary),
         }),
     )?;
     let mut methods = Map::new();

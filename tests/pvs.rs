@@ -205,3 +205,29 @@ fn merging_keeps_cells_connected_and_cuts_at_every_count() {
         }
     }
 }
+
+#[test]
+fn the_hierarchy_extracts_by_memory_and_cost_ratio_and_compresses_shared_objects() {
+    use vislab_culling::pvs::avm::merge;
+    use vislab_culling::pvs::kd::{subdivide as kd, KdParams};
+    use vislab_culling::pvs::sampling::Segment;
+    // Two halves of a unit box: the left one sees objects 1, 2, 3, the right one 2, 3, 4.
+    let vs = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
+    let seg = |x: f32, o: u32| Segment {
+        a: Vec3::new(x, 0.5, 0.5),
+        b: Vec3::new(x + 0.1, 0.5, 0.5),
+        objects: [Some(o), None],
+    };
+    let segs = vec![seg(0.1, 1), seg(0.2, 2), seg(0.3, 3), seg(0.6, 2), seg(0.7, 3), seg(0.8, 4)];
+    let objects = vec![ObjectInfo { triangles: 100, bounds: Aabb { min: Vec3::splat(5.0), max: Vec3::splat(6.0) } }; 5];
+    let cells = kd(vs, &segs, &objects, &model(), &KdParams::lasm(2));
+    let h = merge(&cells, &objects, &model());
+    assert_eq!(h.initial_entries, 6);
+    assert_eq!(h.merges[0].entries, 4, "the merged cell sees 1, 2, 3, 4");
+    // Stored: the root keeps {2, 3}, the leaves {1} and {4}.
+    assert_eq!(h.compressed_entries(&cells), 4);
+    assert_eq!(h.cells_for_memory(24), 2);
+    assert_eq!(h.cells_for_memory(16), 1);
+    assert_eq!(h.cells_for_cost_ratio(1.0), 2, "merging raises the cost here");
+    assert_eq!(h.cells_for_cost_ratio(10.0), 1);
+}

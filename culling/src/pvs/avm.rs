@@ -31,6 +31,8 @@ pub struct Merge {
     pub b: usize,
     pub into: usize,
     pub render_cost: f64,
+    /// PVS entries of the partition after it.
+    pub entries: u64,
 }
 
 /// The merge history tree over the leaves of a subdivision: clusters `0..leaves` are the
@@ -41,9 +43,52 @@ pub struct MergeHistory {
     pub merges: Vec<Merge>,
     /// c_r of the elementary cells.
     pub initial_cost: f64,
+    /// PVS entries of the elementary cells.
+    pub initial_entries: u64,
 }
 
 impl MergeHistory {
+    /// The most cells whose PVSs fit in `bytes` (4 bytes per entry), by cutting the history
+    /// after the fewest merges that get there (3.4.4.1, memory budget).
+    pub fn cells_for_memory(&self, bytes: u64) -> usize {
+        let n = self.leaf_nodes.len();
+        if 4 * self.initial_entries <= bytes {
+            return n;
+        }
+        self.merges.iter().position(|m| 4 * m.entries <= bytes).map_or(1, |k| n - k - 1)
+    }
+
+    /// The fewest cells whose c_r stays within `ratio` × the elementary cells' c_r, by
+    /// merging as long as it does (3.4.4.1, cost ratio).
+    pub fn cells_for_cost_ratio(&self, ratio: f64) -> usize {
+        let limit = ratio * self.initial_cost;
+        let merges = self.merges.iter().take_while(|m| m.render_cost <= limit).count();
+        self.leaf_nodes.len() - merges
+    }
+
+    /// PVS entries the whole hierarchy stores when every merged cell keeps the objects all
+    /// the elementary cells below it share and each node keeps only what its parent does
+    /// not (3.4.4.2): a cell's PVS is what it and its ancestors store.
+    pub fn compressed_entries(&self, cells: &ViewCells) -> u64 {
+        let n = self.leaf_nodes.len();
+        // inter[i]: the objects every elementary cell below node i sees.
+        let mut inter: Vec<Vec<u32>> =
+            self.leaf_nodes.iter().map(|&l| cells.leaf(l).map_or(vec![], |c| c.pvs.clone())).collect();
+        let mut parent = vec![usize::MAX; n + self.merges.len()];
+        for m in &self.merges {
+            let common: Vec<u32> = inter[m.a].iter().copied().filter(|o| inter[m.b].binary_search(o).is_ok()).collect();
+            inter.push(common);
+            parent[m.a] = m.into;
+            parent[m.b] = m.into;
+        }
+        (0..inter.len())
+            .map(|i| match parent[i] {
+                usize::MAX => inter[i].len() as u64,
+                p => inter[i].iter().filter(|o| inter[p].binary_search(o).is_err()).count() as u64,
+            })
+            .sum()
+    }
+
     /// The cluster of every elementary cell after cutting the history at `cells` cells
     /// (as many merges as that takes), numbered 0.. densely.
     pub fn partition(&self, cells: usize) -> Vec<usize> {
@@ -152,6 +197,8 @@ pub fn merge(cells: &ViewCells, objects: &[ObjectInfo], model: &RenderCostModel)
         .into();
     let mut merges = vec![];
     let mut render_cost = initial_cost;
+    let initial_entries: u64 = clusters.iter().map(|c| c.pvs.len() as u64).sum();
+    let mut entries = initial_entries;
     while let Some(Candidate { delta, a, b }) = queue.pop() {
         if !clusters[a].alive || !clusters[b].alive {
             continue;
@@ -173,18 +220,19 @@ pub fn merge(cells: &ViewCells, objects: &[ObjectInfo], model: &RenderCostModel)
             list.push(into);
         }
         z.neighbours = around.clone();
+        entries = entries + z.pvs.len() as u64 - clusters[a].pvs.len() as u64 - clusters[b].pvs.len() as u64;
         clusters[a].alive = false;
         clusters[b].alive = false;
         clusters.push(z);
         render_cost += delta;
-        merges.push(Merge { a, b, into, render_cost });
+        merges.push(Merge { a, b, into, render_cost, entries });
         let z = &clusters[into];
         let deltas: Vec<f64> = around.par_iter().map(|&n| merged(z, &clusters[n], objects, model).1 / total).collect();
         for (n, d) in around.into_iter().zip(deltas) {
             queue.push(Candidate { delta: d, a: n.min(into), b: n.max(into) });
         }
     }
-    MergeHistory { leaf_nodes, merges, initial_cost }
+    MergeHistory { leaf_nodes, merges, initial_cost, initial_entries }
 }
 
 /// The union of two clusters and Vol·r increase of forming it.
