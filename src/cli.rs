@@ -111,6 +111,10 @@ pub enum Command {
         /// CHC++ components to switch off: B, R, TB, MQ, PFC, RQ.
         #[arg(long, value_delimiter = ',')]
         chcpp_off: Vec<String>,
+        /// A view cell file (from `vislab viewcells`): adds algorithm `pvs`, which renders
+        /// the PVS of the camera's cell.
+        #[arg(long)]
+        pvs: Option<PathBuf>,
         /// Visible pixels a query may report and still count as hidden (0: conservative).
         #[arg(long, default_value_t = 0)]
         threshold: u64,
@@ -451,8 +455,9 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             scene,
             path,
             profile,
-            algorithms,
+            mut algorithms,
             chcpp_off,
+            pvs,
             threshold,
             batch,
             size: SizeArgs { width, height },
@@ -468,7 +473,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 return Err(Error::new("--algorithms", "name at least one algorithm"));
             }
             // Every algorithm has its own device, plus the ground-truth render.
-            let copies = algorithms.len() as u64 + 1;
+            let copies = algorithms.len() as u64 + 1 + pvs.is_some() as u64;
             crate::render::check_resolution(
                 width,
                 height,
@@ -476,12 +481,16 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 copies,
                 memory_limit,
             )?;
-            let specs = algorithms
+            let mut specs = algorithms
                 .iter()
                 .map(|a| crate::cull::Algorithm::parse(a, &chcpp_off, threshold, batch))
                 .collect::<Result<Vec<_>>>()?;
             let profile = crate::profiles::load(&profile)?;
             let s = scene.load()?;
+            if let Some(file) = &pvs {
+                specs.push(crate::cull::load_pvs(file, &s)?);
+                algorithms.push("pvs".into());
+            }
             let walk = s.path(&path)?;
             if frames == Some(0) {
                 return Err(Error::new("--frames 0", "frame count must be at least 1"));

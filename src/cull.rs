@@ -20,11 +20,17 @@ use vislab_raster::{Channels, Frustum, Rasterizer};
 #[derive(Clone, Debug, PartialEq)]
 pub enum Algorithm {
     Vfc,
-    Sw { threshold: u64 },
+    Sw {
+        threshold: u64,
+    },
     Chc(ChcParams),
     ChcPlusPlus(ChcPlusPlusParams),
-    Nohc { threshold: u64 },
+    Nohc {
+        threshold: u64,
+    },
     Opt,
+    /// Render the PVS of the camera's view cell (thesis 6.2.1).
+    Pvs(std::sync::Arc<vislab_culling::pvs::file::PvsCells>),
 }
 
 impl Algorithm {
@@ -70,8 +76,27 @@ impl Algorithm {
                 Box::new(Nohc::new(setup.profile.clone(), setup.width, setup.height, *threshold))
             }
             Algorithm::Opt => Box::new(Opt),
+            Algorithm::Pvs(cells) => Box::new(vislab_culling::pvs::culler::PvsCuller { cells: cells.clone() }),
         }
     }
+}
+
+/// Loads a view cell file for `scene`, refusing one made for another scene.
+pub fn load_pvs(path: &std::path::Path, scene: &LoadedScene) -> Result<Algorithm> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let cells = vislab_culling::pvs::file::PvsCells::parse(&text)
+        .map_err(|(line, m)| Error::new(format!("{}:{line}", path.display()), m))?;
+    let hash = scene.scene.geometry_hash();
+    if cells.scene != scene.scene.name || cells.hash != hash {
+        return Err(Error::new(
+            path.display().to_string(),
+            format!(
+                "view cells of scene {} (hash {:016x}), not of {} (hash {hash:016x}) at this scale and seed",
+                cells.scene, cells.hash, scene.scene.name
+            ),
+        ));
+    }
+    Ok(Algorithm::Pvs(std::sync::Arc::new(cells)))
 }
 
 /// What an experiment runs on.

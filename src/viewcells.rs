@@ -413,6 +413,31 @@ pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, p
     Ok(())
 }
 
+/// AV-M's `count` cells as a view cell file: every elementary box with its merged cell,
+/// and each merged cell's PVS from the construction samples.
+pub fn pvs_cells(
+    s: &LoadedScene,
+    cells: &ViewCells,
+    history: &MergeHistory,
+    count: usize,
+) -> vislab_culling::pvs::file::PvsCells {
+    let groups = history.partition(count);
+    let n = groups.iter().copied().max().map_or(0, |g| g + 1);
+    let mut pvs: Vec<Vec<u32>> = vec![vec![]; n];
+    let mut boxes = vec![];
+    for (&leaf, &g) in history.leaf_nodes.iter().zip(&groups) {
+        if let Some(c) = cells.leaf(leaf) {
+            pvs[g].extend(&c.pvs);
+            boxes.push((g as u32, c.bounds));
+        }
+    }
+    for p in &mut pvs {
+        p.sort_unstable();
+        p.dedup();
+    }
+    vislab_culling::pvs::file::PvsCells { scene: s.scene.name.clone(), hash: s.scene.geometry_hash(), boxes, pvs }
+}
+
 /// A horizontal cut through AV-M's `count` view cells at height `y` (fig. 3.3, 3.6): each
 /// cell coloured by its render cost r(PVS) from the construction samples, from blue
 /// (cheapest) to yellow (most expensive); boundaries black.

@@ -2,7 +2,7 @@
 
 use crate::cli::{OutArgs, SceneArgs};
 use crate::error::{Error, Result};
-use crate::viewcells::{cut_image, default_view_space, write_outputs, ViewCellSetup, METHODS};
+use crate::viewcells::{cut_image, default_view_space, write_outputs, ViewCellSetup};
 use clap::Args;
 use vislab_culling::pvs::render_cost::RenderCostModel;
 use vislab_culling::pvs::sampling::Distribution;
@@ -79,6 +79,8 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     let y = setup.view_space.min.y + a.cut_height;
+    let file = crate::viewcells::pvs_cells(&s, &run.elementary, &run.history, a.cells);
+    dir.write("viewcells.txt", file.to_text())?;
     let objects = crate::viewcells::objects(&s);
     let (w, h, px) = cut_image(&run.elementary, &run.history, &objects, &setup.model, a.cells, y, 800);
     vislab_raster::images::write_png(&dir.path("cut_avm.png")?, w, h, &px).map_err(|e| Error::new("cut_avm.png", e))?;
@@ -102,9 +104,8 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
         );
     }
     crate::say!(
-        "wrote summary.json, render_cost.csv, charts and cut_avm.png to {} (methods: {})",
-        dir.root().display(),
-        METHODS.join(", ")
+        "wrote summary.json, render_cost.csv, timings.json, charts, cut_avm.png and viewcells.txt (AV-M's cells, for vislab cull --pvs) to {}",
+        dir.root().display()
     );
     Ok(())
 }

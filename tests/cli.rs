@@ -273,6 +273,40 @@ fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     let cost = |m: &str| v["methods"][m]["render_cost"].as_f64().unwrap();
     assert_eq!(v["methods"]["avm"]["cells"], 60);
     assert!(cost("avm") < cost("kd-casm") && cost("avm") < cost("kd-lasm"), "{v}");
+    // The cells drive PVS rendering in the culling experiment.
+    let cull_dir = temp("viewcells-cull");
+    let cells = dir.join("viewcells.txt");
+    let out = vislab(
+        &[
+            "cull",
+            "--scene",
+            "office",
+            "--scale",
+            "tiny",
+            "--path",
+            "orbit",
+            "--frames",
+            "6",
+            "--width",
+            "96",
+            "--height",
+            "72",
+            "--algorithms",
+            "vfc",
+            "--pvs",
+            cells.to_str().unwrap(),
+            "--out",
+            cull_dir.to_str().unwrap(),
+            "--force",
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(cull_dir.join("summary.json")).unwrap()).unwrap();
+    let (pvs, vfc) = (&s["algorithms"]["pvs"], &s["algorithms"]["vfc"]);
+    assert!(pvs["triangles_per_frame"].as_f64().unwrap() <= vfc["triangles_per_frame"].as_f64().unwrap(), "{s}");
+    assert_eq!(vfc["wrong_pixels"], 0);
+    std::fs::remove_dir_all(&cull_dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

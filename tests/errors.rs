@@ -19,6 +19,9 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
     let bad_path = write("bad.path", b"frames 10\nkey 0 0 0 1 1\n");
     let script = write("s.script", b"draw 0\n");
     let bad_script = write("bad.script", b"teleport\n");
+    let office_cells =
+        write("office.cells", b"scene office\nhash 00000000000000ff\ncells 1\nbox 0 0 0 0 1 1 1\npvs 0 1 2\n");
+    let bad_cells = write("bad.cells", b"scene city\nhash 00ff\ncells 1\nbox 0 0 0 0 1 1\n");
     let taken = dir.join("taken");
     std::fs::create_dir_all(&taken).unwrap();
     std::fs::write(taken.join("mine.txt"), "keep").unwrap();
@@ -205,6 +208,14 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (
             vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--distribution", "sideways", "--out", &out],
             "--distribution sideways: unknown distribution",
+        ),
+        (
+            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--pvs", &office_cells, "--out", &out],
+            "office.cells: view cells of scene office (hash 00000000000000ff), not of city",
+        ),
+        (
+            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--pvs", &bad_cells, "--out", &out],
+            "bad.cells:4: box takes a cell id and six finite numbers",
         ),
         (vec!["bench", "teapot"], "bench teapot: unknown benchmark"),
         (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),

@@ -1,4 +1,4 @@
-//! Path files, cost profiles and device scripts never panic on any text.
+//! Path files, cost profiles, device scripts and view cell files never panic on any text.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
@@ -12,4 +12,8 @@ fuzz_target!(|data: &[u8]| {
     let _ = vislab_raster::device::CostProfile::parse(text, "fuzz.toml");
     let scene = vislab_raster::Scene::default();
     let _ = vislab::trace::parse(text, "fuzz.script", &scene);
+    if let Ok(cells) = vislab_culling::pvs::file::PvsCells::parse(text) {
+        let _ = cells.cell_at(glam::Vec3::ZERO);
+        let _ = cells.to_text();
+    }
 });

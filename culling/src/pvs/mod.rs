@@ -7,6 +7,7 @@
 //! - [`bsp`] — the view space partition (a BSP tree of box cells) and c_r evaluation;
 //! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1);
 //! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
+//! - [`file`] and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
 //! - [`kd`] and [`auto_bsp`] — the baselines KD-CASM, KD-LASM, KD-VT and the
 //!   auto-partition BSP (3.4.5.3).
 
@@ -14,6 +15,8 @@ pub mod auto_bsp;
 pub mod avm;
 pub mod avs;
 pub mod bsp;
+pub mod culler;
+pub mod file;
 pub mod kd;
 pub mod render_cost;
 pub mod sampling;
