@@ -52,7 +52,8 @@ impl PvsCells {
     /// Parses a view cell file; errors are `LINE: problem`.
     pub fn parse(text: &str) -> Result<PvsCells, (usize, String)> {
         let (mut scene, mut hash, mut cells) = (None, None, None);
-        let (mut boxes, mut pvs): (Vec<(u32, Aabb)>, Vec<Option<Vec<u32>>>) = (vec![], vec![]);
+        let mut boxes: Vec<(u32, Aabb)> = vec![];
+        let mut pvs: Vec<Option<Vec<u32>>> = vec![];
         for (i, raw) in text.lines().enumerate() {
             let line = i + 1;
             let words: Vec<&str> = raw.split('#').next().unwrap_or("").split_whitespace().collect();
