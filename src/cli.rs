@@ -148,10 +148,12 @@ pub enum Command {
     Viewcells(Box<crate::viewcells_cli::ViewcellsArgs>),
     /// Teaching views of one frame as single images, each with a two-line caption:
     /// `classification` (CHC and CHC++ node classification and CHC++'s multi-query
-    /// groups, thesis fig. 2.16 and 4.2) or `timelines` (CPU/GPU timelines of every
-    /// algorithm, stalls red, GPU starvation grey).
+    /// groups, thesis fig. 2.16 and 4.2), `timelines` (CPU/GPU timelines of every
+    /// algorithm, stalls red, GPU starvation grey), `tssao` (TSSAO's invalidation ages and
+    /// convergence, fig. 5.7) or `viewcells` (a cut through AV-M's cells with the camera's
+    /// cell and its PVS, fig. 3.3).
     Explain {
-        /// Which teaching view: classification or timelines.
+        /// Which teaching view: classification, timelines, tssao or viewcells.
         what: String,
         #[command(flatten)]
         view: ViewArgs,
@@ -517,10 +519,10 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             size: SizeArgs { width, height },
             output,
         } => {
-            if what != "classification" && what != "timelines" {
+            if !["classification", "timelines", "tssao", "viewcells"].contains(&what.as_str()) {
                 return Err(Error::new(
                     format!("explain {what}"),
-                    "unknown view (expected classification or timelines)",
+                    "unknown view (expected classification, timelines, tssao or viewcells)",
                 ));
             }
             crate::render::check_resolution(
@@ -535,6 +537,11 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             let walk = s.path(&path)?;
             crate::render::camera_at(&walk, frame)?;
             let dir = output.create()?;
+            match what.as_str() {
+                "tssao" => return crate::explain_tssao::write(&dir, &s, &walk, frame, width, height),
+                "viewcells" => return crate::explain_viewcells::write(&dir, &s, &walk, frame),
+                _ => {}
+            }
             let setup = crate::cull::Setup {
                 scene: &s,
                 path: walk,

@@ -31,6 +31,8 @@ pub mod cull_studies;
 pub mod error;
 pub mod experiment;
 pub mod explain;
+pub mod explain_tssao;
+pub mod explain_viewcells;
 pub mod gantt;
 pub mod golden;
 pub mod obj;

@@ -28,10 +28,10 @@ impl ViewCellPlan {
         } else {
             ViewCellPlan {
                 scale: Scale::Default,
-                samples: 500_000,
-                eval_samples: 500_000,
-                cells: 500,
-                elementary: 2500,
+                samples: 300_000,
+                eval_samples: 300_000,
+                cells: 400,
+                elementary: 2000,
             }
         }
     }
@@ -159,6 +159,19 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
         for (file, caption) in figures {
             let _ = writeln!(html, "<figure><img src=\"{sub}/{file}\" alt=\"{file}\" width=\"520\"><figcaption>{caption}<br><code>{command}</code></figcaption></figure>");
         }
+        let eye = s.paths[0].camera(0).position;
+        let (pw, ph, ppx, seen) = crate::explain_viewcells::picture(&s, &setup, &r, plan.cells, eye);
+        vislab_raster::images::write_png(&dir.path("pvs_of_cell.png")?, pw, ph, &ppx)
+            .map_err(|e| crate::Error::new("pvs_of_cell.png", e))?;
+        let _ = writeln!(
+            html,
+            "<figure><img src=\"{sub}/pvs_of_cell.png\" alt=\"PVS of a cell\" width=\"520\"><figcaption>The cut at the eye height of {}'s first frame: the camera (red cross) is in the white cell, \
+whose PVS of {seen} objects is outlined in green.<br>Look at how far the PVS reaches along open lines of sight. <code>{command}</code>; as a single image (200 cells): \
+<code>vislab explain viewcells --scene {scene} --scale {} --path {} --frame 0 --out DIR</code></figcaption></figure>",
+            s.paths[0].name,
+            plan.scale.name(),
+            s.paths[0].name
+        );
         let _ = writeln!(
             html,
             "<figure><img src=\"{sub}/cut_avm.png\" alt=\"cut through the view cells\" width=\"520\"><figcaption>A horizontal cut 1.7 m above the view space floor through AV-M's {} cells, \

@@ -336,6 +336,8 @@ fn explain_writes_the_teaching_views_with_captions() {
     for (view, files) in [
         ("classification", &["classification_chc.png", "classification_chcpp.png", "multiqueries_chcpp.png"][..]),
         ("timelines", &["timeline_chc.png", "timeline_chcpp.png", "trace_sw.json"]),
+        ("tssao", &["tssao_age.png", "tssao_convergence.png", "tssao_ao.png"]),
+        ("viewcells", &["viewcells.png"]),
     ] {
         let dir = temp(&format!("explain-{view}"));
         let out = vislab(
