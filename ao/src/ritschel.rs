@@ -115,11 +115,25 @@ impl Pixel {
         count: u32,
         front: &mut F,
     ) -> f32 {
+        self.sum_with(depth, s, first, count, front, |i, qs| self.batch_scalar(depth, s, i, qs))
+    }
+
+    /// The sample loop: batches of eight from `batch`, then the rest one by one.
+    #[inline(always)]
+    fn sum_with<F: FnMut(usize)>(
+        &self,
+        depth: &[f32],
+        s: &Samples,
+        first: u32,
+        count: u32,
+        front: &mut F,
+        mut batch: impl FnMut(usize, &mut [u32; 8]) -> (u32, u8),
+    ) -> f32 {
         let (mut i, end) = (first, first + count);
         let mut unblocked = 0u32;
         let mut qs = [0u32; 8];
         while end - i >= 8 {
-            let (n, mask) = self.batch_scalar(depth, s, slot(i), &mut qs);
+            let (n, mask) = batch(slot(i), &mut qs);
             unblocked += n;
             visit(&qs, mask, front);
             i += 8;
@@ -155,8 +169,8 @@ fn visit<F: FnMut(usize)>(qs: &[u32; 8], mask: u8, front: &mut F) {
 
 /// The AVX2 kernel: eight hemisphere samples per call.
 pub mod simd {
-    use super::{visit, Pixel};
-    use crate::kernel::{slot, Samples};
+    use super::Pixel;
+    use crate::kernel::Samples;
 
     /// [`Pixel::sum_scalar`] with the batches in AVX2, all in one function so the
     /// per-pixel constants stay in registers.
@@ -173,16 +187,8 @@ pub mod simd {
         count: u32,
         front: &mut F,
     ) -> f32 {
-        let (mut i, end) = (first, first + count);
-        let mut unblocked = 0u32;
-        let mut qs = [0u32; 8];
-        while end - i >= 8 {
-            let (n, mask) = batch(p, depth, s, slot(i), &mut qs);
-            unblocked += n;
-            visit(&qs, mask, front);
-            i += 8;
-        }
-        unblocked as f32 + p.tail(depth, s, i, end, front)
+        // SAFETY: this function runs only with AVX2 present (its contract).
+        p.sum_with(depth, s, first, count, front, |i, qs| unsafe { batch(p, depth, s, i, qs) })
     }
 
     /// Eight samples from slot `i`, with AVX2 when the CPU has it, else the scalar twin.

@@ -4,7 +4,8 @@
 //! culling experiment counts. Outside every view cell it falls back to plain VFC.
 
 use super::file::PvsCells;
-use crate::culler::{in_frustum, render_sorted, visit, Culler, DistanceQueue, FrameInput, FrameReport};
+use crate::culler::{Culler, FrameInput, FrameReport};
+use crate::vfc::render_frustum;
 use std::sync::Arc;
 use vislab_raster::device::Device;
 
@@ -18,31 +19,12 @@ impl Culler for PvsCuller {
     }
 
     fn render_frame(&mut self, input: &FrameInput<'_>, device: &mut dyn Device) -> FrameReport {
-        let h = input.hierarchy;
-        let eye = input.camera.position;
-        let pvs = self.cells.cell_at(eye).map(|c| &self.cells.pvs[c]);
-        let mut report = FrameReport::default();
-        let mut queue = DistanceQueue::default();
-        let mut render_queue = vec![];
-        queue.push(h, eye, h.root(), false);
-        while let Some((n, _)) = queue.pop() {
-            visit(device);
-            if !in_frustum(input, n) {
-                continue;
+        match self.cells.cell_at(input.camera.position) {
+            Some(c) => {
+                let pvs = &self.cells.pvs[c];
+                render_frustum(input, device, &|o| pvs.binary_search(&o).is_ok())
             }
-            match h.node(n).children {
-                Some(children) if !h.is_leaf(n) => children.iter().for_each(|&c| queue.push(h, eye, c, false)),
-                _ => {
-                    let before = render_queue.len();
-                    render_queue
-                        .extend(h.objects_of(n).iter().filter(|o| pvs.is_none_or(|p| p.binary_search(o).is_ok())));
-                    if render_queue.len() > before {
-                        report.rendered_leaves.push(n);
-                    }
-                }
-            }
+            None => render_frustum(input, device, &|_| true),
         }
-        render_sorted(input, &mut render_queue, device);
-        report
     }
 }
