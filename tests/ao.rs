@@ -33,22 +33,13 @@ fn wall_ao(h: f64, radius: f64) -> f64 {
 
 /// A 1-pixel-high G-buffer of floor points at distances `hs` from the wall x = 0.
 fn floor_points(hs: &[f32]) -> GBuffer {
-    let n = hs.len();
-    GBuffer {
-        width: n as u32,
-        height: 1,
-        view: Mat4::IDENTITY,
-        inv_view: Mat4::IDENTITY,
-        projection: Mat4::IDENTITY,
-        position: hs.iter().map(|&h| Vec3::new(h, 0.0, -5.0)).collect(),
-        normal: vec![Vec3::Y; n],
-        motion: vec![Vec3::ZERO; n],
-        valid: vec![true; n],
-        depth: vec![1e-3; n],
-        moving: vec![false; n],
-        inv_depth: vec![1e3; n],
-        focal: 1.0,
-    }
+    let mut g = GBuffer::background(hs.len() as u32, 1, Mat4::IDENTITY, Mat4::IDENTITY);
+    g.position = hs.iter().map(|&h| Vec3::new(h, 0.0, -5.0)).collect();
+    g.normal = vec![Vec3::Y; hs.len()];
+    g.valid = vec![true; hs.len()];
+    g.depth = vec![1e-3; hs.len()];
+    g.inv_depth = vec![1e3; hs.len()];
+    g
 }
 
 #[test]

@@ -39,21 +39,7 @@ impl GBuffer {
         }
         let (w, h) = (frame.width as f32, frame.height as f32);
         let (sx, sy) = (projection.x_axis.x, projection.y_axis.y);
-        let mut g = GBuffer {
-            width: frame.width,
-            height: frame.height,
-            view,
-            inv_view: view.inverse(),
-            projection,
-            position: vec![Vec3::ZERO; n],
-            normal: vec![Vec3::ZERO; n],
-            motion: vec![Vec3::ZERO; n],
-            valid: vec![false; n],
-            depth: vec![f32::INFINITY; n],
-            moving: vec![false; n],
-            inv_depth: vec![0.0; n],
-            focal: sy * h * 0.5,
-        };
+        let mut g = GBuffer::background(frame.width, frame.height, view, projection);
         for i in 0..n {
             let d = frame.linear_depth[i];
             if !d.is_finite() || d <= 0.0 {
@@ -72,6 +58,26 @@ impl GBuffer {
             g.moving[i] = g.motion[i] != Vec3::ZERO;
         }
         Ok(g)
+    }
+
+    /// A `width` × `height` G-buffer that shows only background.
+    pub fn background(width: u32, height: u32, view: Mat4, projection: Mat4) -> GBuffer {
+        let n = (width * height) as usize;
+        GBuffer {
+            width,
+            height,
+            view,
+            inv_view: view.inverse(),
+            projection,
+            position: vec![Vec3::ZERO; n],
+            normal: vec![Vec3::ZERO; n],
+            motion: vec![Vec3::ZERO; n],
+            valid: vec![false; n],
+            depth: vec![f32::INFINITY; n],
+            moving: vec![false; n],
+            inv_depth: vec![0.0; n],
+            focal: projection.y_axis.y * height as f32 * 0.5,
+        }
     }
 
     pub fn len(&self) -> usize {

@@ -55,7 +55,7 @@ impl MotionTiles {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::{Mat4, Vec3};
+    use glam::Mat4;
 
     #[test]
     fn finds_exactly_the_tiles_within_reach() {
@@ -63,21 +63,8 @@ mod tests {
         let n = (w * h) as usize;
         let mut moving = vec![false; n];
         moving[(17 * w + 33) as usize] = true; // tile (4, 2)
-        let g = GBuffer {
-            width: w,
-            height: h,
-            view: Mat4::IDENTITY,
-            inv_view: Mat4::IDENTITY,
-            projection: Mat4::IDENTITY,
-            position: vec![Vec3::ZERO; n],
-            normal: vec![Vec3::ZERO; n],
-            motion: vec![Vec3::ZERO; n],
-            valid: vec![true; n],
-            depth: vec![1.0; n],
-            moving,
-            inv_depth: vec![1.0; n],
-            focal: 1.0,
-        };
+        let mut g = GBuffer::background(w, h, Mat4::IDENTITY, Mat4::IDENTITY);
+        g.moving = moving;
         let t = MotionTiles::new(&g);
         assert!(t.any_near(33, 17, 0.0));
         assert!(t.any_near(10, 10, f32::INFINITY));

@@ -261,22 +261,8 @@ mod tests {
     fn scene() -> GBuffer {
         let (w, h) = (37u32, 23u32);
         let n = (w * h) as usize;
-        let mut g = GBuffer {
-            width: w,
-            height: h,
-            view: glam::Mat4::IDENTITY,
-            inv_view: glam::Mat4::IDENTITY,
-            projection: glam::camera::rh::proj::directx::perspective(1.0, w as f32 / h as f32, 0.1, 100.0),
-            position: vec![Vec3::ZERO; n],
-            normal: vec![Vec3::ZERO; n],
-            motion: vec![Vec3::ZERO; n],
-            valid: vec![false; n],
-            depth: vec![f32::INFINITY; n],
-            moving: vec![false; n],
-            inv_depth: vec![0.0; n],
-            focal: 0.0,
-        };
-        g.focal = g.projection.y_axis.y * h as f32 * 0.5;
+        let projection = glam::camera::rh::proj::directx::perspective(1.0, w as f32 / h as f32, 0.1, 100.0);
+        let mut g = GBuffer::background(w, h, glam::Mat4::IDENTITY, projection);
         let normal = Vec3::new(0.0, 1.0, 0.3).normalize();
         for i in 0..n {
             let (x, y) = ((i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
