@@ -154,6 +154,7 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
                 ("stability.svg", "AV-M built from 50k, 200k and all construction samples, judged with the same evaluation samples (fig. 3.7)."),
                 ("cost_histogram.svg", "How the view space volume spreads over cell render costs, AV-M against breadth-first KD-VT (fig. 3.10)."),
                 ("kdvt_merging.svg", "Merging applied to a breadth-first KD-VT subdivision, next to AV-M (fig. 3.11 left)."),
+                ("pvs_error.svg", "Sampled PVSs are aggressive: wrong pixels of PVS rendering along the first walkthrough (60 frames, 320×240) against construction samples."),
             ]);
         }
         for (file, caption) in figures {

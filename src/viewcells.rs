@@ -310,6 +310,7 @@ pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, p
     };
     let mut rows = vec![];
     let mut stability = vec![];
+    let mut pvs_error = vec![];
     let mut sample_counts = vec![50_000u32.min(setup.samples), 200_000u32.min(setup.samples), setup.samples];
     sample_counts.dedup();
     for n in sample_counts {
@@ -317,13 +318,18 @@ pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, p
         let segs = rays.samples(setup.distribution, &vs, 0, n);
         let params = AvsParams { max_cells: setup.elementary.max(setup.cells), ..AvsParams::default() };
         let cells = avs::subdivide(vs, &segs, &objects, model, &params);
-        let points = curve(&cells, &avm::merge(&cells, &objects, model));
+        let history = avm::merge(&cells, &objects, model);
+        let points = curve(&cells, &history);
         rows.extend(
             points
                 .iter()
                 .map(|&(c, r)| vec!["stability".into(), format!("avm {n} samples"), c.to_string(), format!("{r:.4}")]),
         );
         stability.push(Series { label: format!("AV-M, {n} samples"), points });
+        progress(&format!("PVS rendering {n}"));
+        let wrong = pvs_wrong_pixels(setup, &pvs_cells(setup.scene, &cells, &history, setup.cells))?;
+        rows.push(vec!["pvs_error".into(), "wrong pixels %".into(), n.to_string(), format!("{wrong:.4}")]);
+        pvs_error.push((n as f64, wrong));
     }
     let name = &setup.scene.scene.name;
     charts::save(
@@ -334,6 +340,16 @@ pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, p
             x_label: "view cells".into(),
             y_label: "expected render cost (µs)".into(),
             series: stability,
+        },
+    )?;
+    charts::save(
+        out,
+        "pvs_error",
+        &Chart::Line {
+            title: format!("{name}: PVS rendering along {}: wrong pixels against construction samples", PVS_WALK.0),
+            x_label: "construction samples".into(),
+            y_label: "wrong pixels (% of all pixels)".into(),
+            series: vec![Series { label: format!("AV-M, {} cells", setup.cells), points: pvs_error }],
         },
     )?;
     progress("histogram");
@@ -411,6 +427,31 @@ pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, p
     )?;
     out.write_csv("studies.csv", &["study", "series", "x", "render_cost_us"], &rows)?;
     Ok(())
+}
+
+/// The walkthrough frames and resolution of the PVS error study.
+const PVS_WALK: (&str, u32, u32, u32) = ("the first walkthrough", 60, 320, 240);
+
+/// Renders the scene's first walkthrough with PVS rendering from `cells` on the simulated
+/// device; returns the share of wrong pixels (against the full render) in percent.
+fn pvs_wrong_pixels(setup: &ViewCellSetup<'_>, cells: &vislab_culling::pvs::file::PvsCells) -> Result<f64> {
+    let s = setup.scene;
+    let path = s.paths.first().cloned().ok_or_else(|| Error::new(&s.scene.name, "the scene has no walkthrough"))?;
+    let (_, frames, width, height) = PVS_WALK;
+    let cull = crate::cull::Setup {
+        scene: s,
+        frames: frames.min(path.frames),
+        path,
+        profile: crate::profiles::load("gf8800")?,
+        width,
+        height,
+        shader_mode: vislab_raster::device::ShaderMode::Materials,
+        hierarchy: vislab_culling::HierarchyParams::default(),
+    };
+    let spec = crate::cull::Algorithm::Pvs(std::sync::Arc::new(cells.clone()));
+    let (rows, _) = crate::cull::run(&cull, &[spec], None, &indicatif::ProgressBar::hidden())?;
+    let wrong: u64 = rows[0].iter().map(|r| r.wrong_pixels).sum();
+    Ok(100.0 * wrong as f64 / (rows[0].len().max(1) as f64 * width as f64 * height as f64))
 }
 
 /// AV-M's `count` cells as a view cell file: every elementary box with its merged cell,
