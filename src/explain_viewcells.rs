@@ -5,10 +5,9 @@
 use crate::error::{Error, Result};
 use crate::experiment::OutDir;
 use crate::scenes::LoadedScene;
-use crate::viewcells::{cut_image, default_view_space, objects, pvs_cells, run, ViewCellSetup};
+use crate::viewcells::{cut_image, objects, pvs_cells, run, ViewCellSetup};
 use crate::walkthrough::CameraPath;
 use vislab_culling::pvs::render_cost::RenderCostModel;
-use vislab_culling::pvs::sampling::Distribution;
 
 /// Cells and samples of the teaching view.
 const CELLS: usize = 200;
@@ -17,18 +16,8 @@ const SAMPLES: u32 = 200_000;
 pub fn write(out: &OutDir, s: &LoadedScene, path: &CameraPath, frame: u32) -> Result<()> {
     let profile = crate::profiles::load("gf8800")?;
     let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
-    let setup = ViewCellSetup {
-        scene: s,
-        view_space: default_view_space(s),
-        samples: SAMPLES,
-        eval_samples: 1,
-        cells: CELLS,
-        elementary: 4 * CELLS,
-        methods: vec!["avm".into()],
-        distribution: Distribution::Mixture,
-        model,
-        vt_threshold: 50,
-    };
+    let setup =
+        ViewCellSetup { methods: vec!["avm".into()], ..ViewCellSetup::new(s, SAMPLES, 1, CELLS, 4 * CELLS, model) };
     let r = run(&setup, &|_| {})?;
     let eye = path.camera(frame).position;
     let (w, h, px, seen) = picture(s, &setup, &r, CELLS, eye);

@@ -5,12 +5,9 @@
 use crate::error::Result;
 use crate::experiment::{progress, OutDir};
 use crate::scenes::{self, Scale};
-use crate::viewcells::{
-    cut_image, default_view_space, objects, run, run_studies, write_outputs, ViewCellSetup, METHODS,
-};
+use crate::viewcells::{cut_image, objects, run, run_studies, write_outputs, ViewCellSetup};
 use std::fmt::Write as _;
 use vislab_culling::pvs::render_cost::RenderCostModel;
-use vislab_culling::pvs::sampling::Distribution;
 
 /// Sizes of the view cell runs in a report.
 pub struct ViewCellPlan {
@@ -49,18 +46,7 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
     );
     for (scene, studies) in [("city", true), ("office", false)] {
         let s = scenes::load(scene, plan.scale, 1)?;
-        let setup = ViewCellSetup {
-            scene: &s,
-            view_space: default_view_space(&s),
-            samples: plan.samples,
-            eval_samples: plan.eval_samples,
-            cells: plan.cells,
-            elementary: plan.elementary,
-            methods: METHODS.iter().map(|m| m.to_string()).collect(),
-            distribution: Distribution::Mixture,
-            model,
-            vt_threshold: 50,
-        };
+        let setup = ViewCellSetup::new(&s, plan.samples, plan.eval_samples, plan.cells, plan.elementary, model);
         let sub = format!("viewcells_{scene}");
         let dir = OutDir::create(&out.root().join(&sub), true)?;
         let bar = progress(0, &format!("viewcells {scene}"));

@@ -36,6 +36,32 @@ pub struct ViewCellSetup<'a> {
     pub vt_threshold: usize,
 }
 
+impl<'a> ViewCellSetup<'a> {
+    /// Every method on the scene's whole view space from a sample mixture, KD-VT's
+    /// threshold 50; the options of `vislab viewcells` change what they name.
+    pub fn new(
+        scene: &'a LoadedScene,
+        samples: u32,
+        eval_samples: u32,
+        cells: usize,
+        elementary: usize,
+        model: RenderCostModel,
+    ) -> ViewCellSetup<'a> {
+        ViewCellSetup {
+            scene,
+            view_space: default_view_space(scene),
+            samples,
+            eval_samples,
+            cells,
+            elementary,
+            methods: METHODS.iter().map(|m| m.to_string()).collect(),
+            distribution: Distribution::Mixture,
+            model,
+            vt_threshold: 50,
+        }
+    }
+}
+
 /// One method's result.
 pub struct MethodResult {
     pub name: String,

@@ -2,7 +2,7 @@
 
 use crate::cli::{OutArgs, SceneArgs};
 use crate::error::{Error, Result};
-use crate::viewcells::{cut_image, default_view_space, write_outputs, ViewCellSetup};
+use crate::viewcells::{cut_image, write_outputs, ViewCellSetup};
 use clap::Args;
 use vislab_culling::pvs::render_cost::RenderCostModel;
 use vislab_culling::pvs::sampling::Distribution;
@@ -57,17 +57,12 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
     })?;
     let profile = crate::profiles::load(&a.profile)?;
     let s = a.scene.load()?;
+    let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
     let setup = ViewCellSetup {
-        scene: &s,
-        view_space: default_view_space(&s),
-        samples: a.samples,
-        eval_samples: a.eval_samples,
-        cells: a.cells,
-        elementary: a.elementary,
         methods: a.methods.clone(),
         distribution,
-        model: RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians()),
         vt_threshold: a.vt_threshold,
+        ..ViewCellSetup::new(&s, a.samples, a.eval_samples, a.cells, a.elementary, model)
     };
     crate::viewcells::validate(&setup)?;
     let dir = a.output.create()?;
