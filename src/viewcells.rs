@@ -152,16 +152,7 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
     let objects = objects(setup.scene);
     let model = &setup.model;
     let mut results = vec![];
-    let curve_of = |vc: &ViewCells| -> Vec<(usize, f64)> {
-        counts(setup.cells)
-            .into_iter()
-            .filter(|&n| n <= vc.split_order.len() + 1)
-            .map(|n| {
-                let (leaves, groups) = vc.prefix(n - 1);
-                (n, vc.grouped_render_cost(&leaves, &groups, &eval, &objects, model))
-            })
-            .collect()
-    };
+    let curve_of = |vc: &ViewCells| prefix_curve(vc, setup.cells, &eval, &objects, model);
     let finish = |name: &str, vc: &ViewCells, build_s: f64| MethodResult {
         name: name.to_string(),
         cells: vc.cell_count(),
@@ -200,7 +191,7 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
                     cells,
                     render_cost: at(setup.cells),
                     build_s: sampling_s + avs_s + avm_s,
-                    memory_bytes: merged_memory(&elementary, leaves, &groups, cells),
+                    memory_bytes: merged_memory(&elementary, leaves, &groups),
                     curve: counts(setup.cells).into_iter().map(|n| (n, at(n))).collect(),
                 }
             }
@@ -230,21 +221,45 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
     Ok(ViewCellRun { results, segments, eval, elementary, history, sampling_s, subdivision_s: avs_s, merging_s: avm_s })
 }
 
-/// PVS storage of a merged partition: 4 bytes per entry of each merged cell's PVS.
-fn merged_memory(cells: &ViewCells, leaves: &[usize], groups: &[usize], count: usize) -> u64 {
-    let mut pvs: Vec<Vec<u32>> = vec![vec![]; count];
-    for (&n, &g) in leaves.iter().zip(groups) {
-        if let Some(c) = cells.leaf(n) {
+/// c_r with `eval` along a construction: the partitions after its first splits, at the
+/// cell counts of the curves.
+fn prefix_curve(
+    vc: &ViewCells,
+    cells: usize,
+    eval: &[vislab_culling::pvs::sampling::Segment],
+    objects: &[ObjectInfo],
+    model: &RenderCostModel,
+) -> Vec<(usize, f64)> {
+    counts(cells)
+        .into_iter()
+        .filter(|&n| n <= vc.split_order.len() + 1)
+        .map(|n| {
+            let (leaves, groups) = vc.prefix(n - 1);
+            (n, vc.grouped_render_cost(&leaves, &groups, eval, objects, model))
+        })
+        .collect()
+}
+
+/// The PVS of each group of leaves (`groups[k]` for `leaves[k]`): the sorted union of
+/// its leaves' construction PVSs.
+fn group_pvs(cells: &ViewCells, leaves: &[usize], groups: &[usize]) -> Vec<Vec<u32>> {
+    let n = groups.iter().copied().max().map_or(0, |g| g + 1);
+    let mut pvs: Vec<Vec<u32>> = vec![vec![]; n];
+    for (&l, &g) in leaves.iter().zip(groups) {
+        if let Some(c) = cells.leaf(l) {
             pvs[g].extend(&c.pvs);
         }
     }
-    pvs.iter_mut()
-        .map(|p| {
-            p.sort_unstable();
-            p.dedup();
-            4 * p.len() as u64
-        })
-        .sum()
+    for p in &mut pvs {
+        p.sort_unstable();
+        p.dedup();
+    }
+    pvs
+}
+
+/// PVS storage of a merged partition: 4 bytes per entry of each merged cell's PVS.
+fn merged_memory(cells: &ViewCells, leaves: &[usize], groups: &[usize]) -> u64 {
+    group_pvs(cells, leaves, groups).iter().map(|p| 4 * p.len() as u64).sum()
 }
 
 /// Writes summary.json, render_cost.csv and the charts.
@@ -423,14 +438,8 @@ pub fn run_studies(out: &OutDir, setup: &ViewCellSetup<'_>, run: &ViewCellRun, p
         &KdParams::vt(setup.elementary, setup.vt_threshold, Order::BreadthFirst),
     );
     let vt_merged = curve(&vt_elem, &avm::merge(&vt_elem, &objects, model));
-    let vt_plain: Vec<(f64, f64)> = counts(setup.cells)
-        .into_iter()
-        .filter(|&n| n <= vt_bf.split_order.len() + 1)
-        .map(|n| {
-            let (l, g) = vt_bf.prefix(n - 1);
-            (n as f64, vt_bf.grouped_render_cost(&l, &g, &run.eval, &objects, model))
-        })
-        .collect();
+    let vt_plain: Vec<(f64, f64)> =
+        prefix_curve(&vt_bf, setup.cells, &run.eval, &objects, model).into_iter().map(|(n, c)| (n as f64, c)).collect();
     let avm_curve = curve(&run.elementary, &run.history);
     for (m, c) in [("kd-vt-bf", &vt_plain), ("kd-vt-bf merged", &vt_merged), ("avm", &avm_curve)] {
         rows.extend(
@@ -489,19 +498,13 @@ pub fn pvs_cells(
     count: usize,
 ) -> vislab_culling::pvs::file::PvsCells {
     let groups = history.partition(count);
-    let n = groups.iter().copied().max().map_or(0, |g| g + 1);
-    let mut pvs: Vec<Vec<u32>> = vec![vec![]; n];
-    let mut boxes = vec![];
-    for (&leaf, &g) in history.leaf_nodes.iter().zip(&groups) {
-        if let Some(c) = cells.leaf(leaf) {
-            pvs[g].extend(&c.pvs);
-            boxes.push((g as u32, c.bounds));
-        }
-    }
-    for p in &mut pvs {
-        p.sort_unstable();
-        p.dedup();
-    }
+    let pvs = group_pvs(cells, &history.leaf_nodes, &groups);
+    let boxes = history
+        .leaf_nodes
+        .iter()
+        .zip(&groups)
+        .filter_map(|(&leaf, &g)| cells.leaf(leaf).map(|c| (g as u32, c.bounds)))
+        .collect();
     vislab_culling::pvs::file::PvsCells { scene: s.scene.name.clone(), hash: s.scene.geometry_hash(), boxes, pvs }
 }
 
@@ -525,23 +528,19 @@ pub fn cut_image(
     for (&n, &g) in history.leaf_nodes.iter().zip(&groups) {
         group_of_node[n] = g;
     }
-    let groups_n = groups.iter().copied().max().map_or(0, |g| g + 1);
-    let mut pvs: Vec<Vec<u32>> = vec![vec![]; groups_n];
-    let mut bounds: Vec<Option<Aabb>> = vec![None; groups_n];
+    let pvs = group_pvs(cells, &history.leaf_nodes, &groups);
+    let mut bounds: Vec<Option<Aabb>> = vec![None; pvs.len()];
     for (&n, &g) in history.leaf_nodes.iter().zip(&groups) {
         if let Some(c) = cells.leaf(n) {
-            pvs[g].extend(&c.pvs);
             bounds[g] = Some(
                 bounds[g].map_or(c.bounds, |b| Aabb { min: b.min.min(c.bounds.min), max: b.max.max(c.bounds.max) }),
             );
         }
     }
     let cost: Vec<f64> = pvs
-        .iter_mut()
+        .iter()
         .zip(&bounds)
         .map(|(p, b)| {
-            p.sort_unstable();
-            p.dedup();
             let b = b.unwrap_or(vs);
             p.iter().map(|&o| vislab_culling::pvs::bsp::object_cost(objects, o, model, &b)).sum()
         })
