@@ -217,6 +217,7 @@ fn the_hierarchy_extracts_by_memory_and_cost_ratio_and_compresses_shared_objects
         a: Vec3::new(x, 0.5, 0.5),
         b: Vec3::new(x + 0.1, 0.5, 0.5),
         objects: [Some(o), None],
+        triangles: [None, None],
     };
     let segs = vec![seg(0.1, 1), seg(0.2, 2), seg(0.3, 3), seg(0.6, 2), seg(0.7, 3), seg(0.8, 4)];
     let objects = vec![ObjectInfo { triangles: 100, bounds: Aabb { min: Vec3::splat(5.0), max: Vec3::splat(6.0) } }; 5];

@@ -12,6 +12,7 @@
 #[cfg(test)]
 use super::bsp::make_cell;
 use super::bsp::{clip, halves, object_cost, BspNode, Cell, ObjectInfo, ViewCells};
+use super::memory::MemoryLimit;
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
 use glam::Vec3;
@@ -33,11 +34,20 @@ pub struct AvsParams {
     pub max_candidates: usize,
     /// Weight of a leaf's absolute render cost in its priority (3.4.3.1: 1%).
     pub absolute_weight: f64,
+    /// Stop once the cells and their PVSs need this much memory (the SEQ baseline of 3.5.6).
+    pub memory_limit: Option<MemoryLimit>,
 }
 
 impl Default for AvsParams {
     fn default() -> Self {
-        AvsParams { max_cells: 1000, min_reduction: 1e-6, stagnation: 20, max_candidates: 64, absolute_weight: 0.01 }
+        AvsParams {
+            max_cells: 1000,
+            min_reduction: 1e-6,
+            stagnation: 20,
+            max_candidates: 64,
+            absolute_weight: 0.01,
+            memory_limit: None,
+        }
     }
 }
 
@@ -90,10 +100,17 @@ pub fn subdivide(
     let mut queue = BinaryHeap::new();
     push(&mut queue, &cells.nodes, 0, segments, objects, model, params);
     let (mut leaves, mut stagnant) = (1usize, 0usize);
-    while leaves < params.max_cells {
+    let pvs_len = |c: &ViewCells, n: usize| c.leaf(n).map_or(0, |l| l.pvs.len() as u64);
+    let mut entries = pvs_len(&cells, 0);
+    let within = |leaves: usize, entries: u64| {
+        params.memory_limit.is_none_or(|m| m.model.bytes(leaves as u64, m.objects, entries) < m.budget)
+    };
+    while leaves < params.max_cells && within(leaves, entries) {
         let Some(Entry { node, split, .. }) = queue.pop() else { break };
         let before = weighted(&cells, node);
+        entries -= pvs_len(&cells, node);
         let children = cells.split(node, split.axis, split.position, segments, objects, model);
+        entries += children.iter().map(|&c| pvs_len(&cells, c)).sum::<u64>();
         leaves += 1;
         let reduction = (before - children.iter().map(|&c| weighted(&cells, c)).sum::<f64>()) / total_volume;
         total_cost -= reduction;
@@ -270,7 +287,7 @@ mod tests {
                 let a = Vec3::new(next(), next(), next()) * 10.0;
                 let b = Vec3::new(next(), next(), next()) * 10.0;
                 let o = (next() * 12.0) as u32 % 12;
-                Segment { a, b, objects: [Some(o), (next() < 0.5).then_some((o + 5) % 12)] }
+                Segment { a, b, objects: [Some(o), (next() < 0.5).then_some((o + 5) % 12)], triangles: [None, None] }
             })
             .collect();
         (Aabb { min: Vec3::ZERO, max: Vec3::splat(10.0) }, segments, objects)

@@ -9,7 +9,11 @@
 //! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
 //! - [`file`] and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
 //! - [`kd`] and [`auto_bsp`] — the baselines KD-CASM, KD-LASM, KD-VT and the
-//!   auto-partition BSP (3.4.5.3).
+//!   auto-partition BSP (3.4.5.3);
+//! - [`interleaved`] — INT, the interleaved view space ([`view_space`]) and object space
+//!   ([`object_space`]) subdivision of 3.5 with its candidates ([`int_candidates`]) and
+//!   memory cost ([`memory`]); [`seq`] the sequential baseline and [`partition_eval`] the
+//!   evaluation of both with separate samples.
 
 pub mod auto_bsp;
 pub mod avm;
@@ -17,6 +21,13 @@ pub mod avs;
 pub mod bsp;
 pub mod culler;
 pub mod file;
+pub mod int_candidates;
+pub mod interleaved;
 pub mod kd;
+pub mod memory;
+pub mod object_space;
+pub mod partition_eval;
 pub mod render_cost;
 pub mod sampling;
+pub mod seq;
+pub mod view_space;

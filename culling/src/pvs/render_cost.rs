@@ -53,9 +53,14 @@ impl RenderCostModel {
     /// over the centre and corners of the cell (3.3.1: "estimated from some points in the
     /// cell").
     pub fn object_cost(&self, triangles: u64, bounds: &Aabb, cell: &Aabb) -> f64 {
+        self.a.max(self.b * triangles as f64).max(self.c * self.pixels(bounds, cell))
+    }
+
+    /// The pixels of an object with `bounds` averaged over the centre and corners of
+    /// `cell`.
+    pub fn pixels(&self, bounds: &Aabb, cell: &Aabb) -> f64 {
         let points = cell_points(cell);
-        let pixels = points.iter().map(|&p| self.projected_pixels(bounds, p)).sum::<f64>() / points.len() as f64;
-        self.a.max(self.b * triangles as f64).max(self.c * pixels)
+        points.iter().map(|&p| self.projected_pixels(bounds, p)).sum::<f64>() / points.len() as f64
     }
 }
 

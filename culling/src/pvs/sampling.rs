@@ -49,6 +49,9 @@ pub struct Segment {
     pub b: Vec3,
     /// The objects hit at `a` and at `b` (none where the ray left the view space).
     pub objects: [Option<u32>; 2],
+    /// The scene triangles hit at `a` and at `b` (indices into the scene's triangles in
+    /// object order; the object space partition of thesis 3.5 links segments to them).
+    pub triangles: [Option<u32>; 2],
 }
 
 /// How many times a ray is re-cast after back-face hits before it gives up.
@@ -91,7 +94,18 @@ impl SceneRays {
         self.triangles.len()
     }
 
-    /// The closest hit along a ray: distance, object and whether it is a back face.
+    /// The corners of triangle `i`.
+    pub fn triangle(&self, i: usize) -> [Vec3; 3] {
+        let t = &self.triangles[i];
+        [t.v0.into(), t.v1.into(), t.v2.into()]
+    }
+
+    /// The object of each scene triangle.
+    pub fn triangle_objects(&self) -> &[u32] {
+        &self.object
+    }
+
+    /// The closest hit along a ray: distance, triangle and whether it is a back face.
     pub fn cast(&self, origin: Vec3, dir: Vec3, t_max: f32) -> Option<(f32, u32, bool)> {
         if self.triangles.is_empty() {
             return None;
@@ -106,28 +120,28 @@ impl SceneRays {
         let tri = idx[hit.primitive_id as usize] as usize;
         let t = &tris[tri];
         let back = (t.v1 - t.v0).cross(t.v2 - t.v0).dot(Vec3A::from(dir)) > 0.0;
-        Some((hit.t, self.object[tri], back))
+        Some((hit.t, tri as u32, back))
     }
 
     /// Follows a ray from `origin` to the first front face, moving past back faces (empty
-    /// space detection); returns the end point, its object (none on a miss, clipped to
-    /// `bounds`) and where the free part started.
+    /// space detection); returns where the free part started, the end point (clipped to
+    /// `bounds` on a miss), and the triangles at both (none on a miss).
     fn free_ray(&self, origin: Vec3, dir: Vec3, bounds: &Aabb) -> (Vec3, Vec3, Option<u32>, Option<u32>) {
-        let (mut start, mut start_object) = (origin, None);
+        let (mut start, mut start_tri) = (origin, None);
         for _ in 0..MAX_RECASTS {
             // Hits beyond the view space still count: the segment sees them from inside.
             let exit = box_exit(bounds, start, dir);
             match self.cast(start, dir, f32::INFINITY) {
-                Some((t, object, true)) => {
+                Some((t, tri, true)) => {
                     // Started inside a solid: the free part begins where it leaves it.
                     start += dir * (t + 1e-4 * (1.0 + t));
-                    start_object = Some(object);
+                    start_tri = Some(tri);
                 }
-                Some((t, object, false)) => return (start, start + dir * t, start_object, Some(object)),
-                None => return (start, start + dir * exit, start_object, None),
+                Some((t, tri, false)) => return (start, start + dir * t, start_tri, Some(tri)),
+                None => return (start, start + dir * exit, start_tri, None),
             }
         }
-        (start, start, start_object, None)
+        (start, start, start_tri, None)
     }
 
     /// Sample `i` of `dist` in the view space `bounds`, or `None` when it sees nothing.
@@ -153,22 +167,20 @@ impl SceneRays {
         let (fwd_start, fwd_end, fwd_from, fwd_obj) = self.free_ray(origin, dir, bounds);
         if fwd_from.is_some() {
             // The origin was inside a solid: the segment is the free part of the forward ray.
-            return (fwd_obj.is_some() || fwd_from.is_some()).then_some(Segment {
-                a: fwd_start,
-                b: fwd_end,
-                objects: [fwd_from, fwd_obj],
-            });
+            return Some(self.segment(fwd_start, fwd_end, [fwd_from, fwd_obj]));
         }
         let (_, back_end, back_from, back_obj) = self.free_ray(origin, -dir, bounds);
         if back_from.is_some() {
             // Inside a solid seen from behind only (an open mesh): no free segment here.
             return None;
         }
-        (fwd_obj.is_some() || back_obj.is_some()).then_some(Segment {
-            a: back_end,
-            b: fwd_end,
-            objects: [back_obj, fwd_obj],
-        })
+        (fwd_obj.is_some() || back_obj.is_some()).then(|| self.segment(back_end, fwd_end, [back_obj, fwd_obj]))
+    }
+
+    /// A segment from `a` to `b` seeing `triangles` at its ends.
+    fn segment(&self, a: Vec3, b: Vec3, triangles: [Option<u32>; 2]) -> Segment {
+        let objects = triangles.map(|t| t.map(|t| self.object[t as usize]));
+        Segment { a, b, objects, triangles }
     }
 
     /// A point on a triangle chosen by area, a cosine-weighted ray off its front side.
@@ -189,10 +201,10 @@ impl SceneRays {
         // A surface point inside another solid (a floor under a crate): the free part
         // starts where the ray leaves that solid, which it then sees.
         let (a, seen) = match inside {
-            Some(o) => (start, o),
-            None => (p, self.object[k]),
+            Some(t) => (start, t),
+            None => (p, k as u32),
         };
-        Some(Segment { a, b: end, objects: [Some(seen), obj] })
+        Some(self.segment(a, end, [Some(seen), obj]))
     }
 
     /// `count` samples (indices `first ..`), in index order whatever the thread count.
