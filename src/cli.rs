@@ -146,6 +146,12 @@ pub enum Command {
     /// judged by the expected render cost with separate evaluation samples. Writes
     /// summary.json, render_cost.csv, charts (fig. 3.8) and a cut through AV-M's cells.
     Viewcells(Box<crate::viewcells_cli::ViewcellsArgs>),
+    /// The interleaved view space and object space subdivision (thesis 3.5): INT against
+    /// SEQ-k (SAH objects, then AV-S view cells) at one memory budget, judged with
+    /// separate evaluation samples. Writes summary.json, curves.csv, table.md (table
+    /// 3.2), charts (fig. 3.17, 3.18), a cut through INT's view cells and its objects in
+    /// colour (fig. 3.19), and viewcells_int.txt for vislab cull --pvs.
+    Subdivide(Box<crate::subdivide_cli::SubdivideArgs>),
     /// Teaching views of one frame as single images, each with a two-line caption:
     /// `classification` (CHC and CHC++ node classification and CHC++'s multi-query
     /// groups, thesis fig. 2.16 and 4.2), `timelines` (CPU/GPU timelines of every
@@ -512,6 +518,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
         }
         Command::Ao(args) => crate::ao_cli::run(&args, memory_limit),
         Command::Viewcells(args) => crate::viewcells_cli::run(&args),
+        Command::Subdivide(args) => crate::subdivide_cli::run(&args),
         Command::Explain {
             what,
             view: ViewArgs { scene, path, frame },

@@ -521,8 +521,6 @@ pub fn cut_image(
     width: u32,
 ) -> (u32, u32, Vec<[u8; 3]>) {
     let vs = cells.view_space;
-    let e = vs.max - vs.min;
-    let height = ((width as f32 * e.z / e.x).round() as u32).clamp(1, 4096);
     let groups = history.partition(count);
     let mut group_of_node = vec![usize::MAX; cells.nodes.len()];
     for (&n, &g) in history.leaf_nodes.iter().zip(&groups) {
@@ -545,6 +543,21 @@ pub fn cut_image(
             p.iter().map(|&o| vislab_culling::pvs::bsp::object_cost(objects, o, model, &b)).sum()
         })
         .collect();
+    cost_cut(&vs, y, width, |p| Some(group_of_node[cells.locate(p)]).filter(|&g| g != usize::MAX), &cost)
+}
+
+/// A horizontal cut at height `y` through view cells, `width` pixels across the view
+/// space: each cell (`locate` gives it for a point) coloured from blue (lowest render
+/// cost) to yellow (highest), cell borders black.
+pub fn cost_cut(
+    vs: &Aabb,
+    y: f32,
+    width: u32,
+    locate: impl Fn(glam::Vec3) -> Option<usize>,
+    cost: &[f64],
+) -> (u32, u32, Vec<[u8; 3]>) {
+    let e = vs.max - vs.min;
+    let height = ((width as f32 * e.z / e.x).round() as u32).clamp(1, 4096);
     let (lo, hi) = cost.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &c| (a.min(c), b.max(c)));
     let at = |px: u32, pz: u32| {
         let p = glam::Vec3::new(
@@ -552,18 +565,18 @@ pub fn cut_image(
             y,
             vs.min.z + (pz as f32 + 0.5) / height as f32 * e.z,
         );
-        group_of_node[cells.locate(p)]
+        locate(p)
     };
     let mut pixels = Vec::with_capacity((width * height) as usize);
     for pz in 0..height {
         for px in 0..width {
             let g = at(px, pz);
             let edge = (px + 1 < width && at(px + 1, pz) != g) || (pz + 1 < height && at(px, pz + 1) != g);
-            if edge || g == usize::MAX {
+            let Some(g) = g.filter(|_| !edge) else {
                 pixels.push([0, 0, 0]);
                 continue;
-            }
-            let t = ((cost[g] - lo) / (hi - lo).max(1e-9)) as f32;
+            };
+            let t = ((cost.get(g).copied().unwrap_or(lo) - lo) / (hi - lo).max(1e-9)) as f32;
             pixels.push([(30.0 + 225.0 * t) as u8, (60.0 + 160.0 * t) as u8, (200.0 * (1.0 - t)) as u8]);
         }
     }

@@ -390,3 +390,95 @@ fn explain_writes_the_teaching_views_with_captions() {
     assert!(stderr(&out).contains("explain holograms: unknown view"));
     assert!(!std::path::Path::new("/tmp/never-written").exists(), "an error must not create the output folder");
 }
+
+#[test]
+fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread_count() {
+    let run = |threads: &str| {
+        let dir = temp(&format!("subdivide-{threads}"));
+        let out = vislab(
+            &[
+                "subdivide",
+                "--scene",
+                "office",
+                "--scale",
+                "tiny",
+                "--samples",
+                "20000",
+                "--eval-samples",
+                "40000",
+                "--memory-mb",
+                "0.25",
+                "--methods",
+                "int,seq-200,seq-1k",
+                "--checkpoints",
+                "5",
+                "--out",
+                dir.to_str().unwrap(),
+                "--force",
+            ],
+            Some(threads),
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        for f in [
+            "curves.csv",
+            "table.md",
+            "render_cost_memory.svg",
+            "cells_per_object.png",
+            "histogram.svg",
+            "cut_int.png",
+            "objects_int.png",
+        ] {
+            assert!(dir.join(f).is_file(), "{f} missing");
+        }
+        for m in ["int", "seq-200", "seq-1k"] {
+            v["methods"][m]["build_s"] = serde_json::Value::Null;
+        }
+        (v, dir)
+    };
+    let (one, dir) = run("1");
+    let (two, _) = run("2");
+    assert_eq!(one, two, "results depend on the thread count");
+    let keys: Vec<&str> = one.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["scene", "samples", "memory_budget_bytes", "methods"]);
+    let methods: Vec<&str> = one["methods"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(methods, ["int", "seq-200", "seq-1k"]);
+    let fields: Vec<&str> = one["methods"]["int"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(fields, ["view_cells", "objects", "memory_bytes", "render_cost", "build_s"]);
+    let budget = one["memory_budget_bytes"].as_u64().unwrap();
+    assert_eq!(budget, 1 << 18);
+    for m in methods {
+        assert!(one["methods"][m]["memory_bytes"].as_u64().unwrap() <= budget, "{m} over the budget: {one}");
+    }
+    assert_eq!(one["methods"]["seq-1k"]["objects"], 1000);
+    // INT's cells drive PVS rendering in the culling experiment.
+    let cull_dir = temp("subdivide-cull");
+    let cells = dir.join("viewcells_int.txt");
+    let out = vislab(
+        &[
+            "cull",
+            "--scene",
+            "office",
+            "--scale",
+            "tiny",
+            "--path",
+            "orbit",
+            "--frames",
+            "4",
+            "--width",
+            "96",
+            "--height",
+            "72",
+            "--algorithms",
+            "vfc",
+            "--pvs",
+            cells.to_str().unwrap(),
+            "--out",
+            cull_dir.to_str().unwrap(),
+            "--force",
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+}

@@ -210,6 +210,22 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
             "--distribution sideways: unknown distribution",
         ),
         (
+            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--memory-mb", "0", "--out", &out],
+            "--memory-mb 0: expected a size in (0, 65536] MiB",
+        ),
+        (
+            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--methods", "int,seq-x", "--out", &out],
+            "--methods seq-x: unknown method",
+        ),
+        (
+            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--n-min", "0", "--out", &out],
+            "--n-min 0 --n-max 900: expected 1 ≤ n_min ≤ n_max",
+        ),
+        (
+            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--samples", "0", "--out", &out],
+            "--samples/--eval-samples: must be at least 1",
+        ),
+        (
             vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--pvs", &office_cells, "--out", &out],
             "office.cells: view cells of scene office (hash 00000000000000ff), not of city",
         ),
