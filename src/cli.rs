@@ -111,8 +111,9 @@ pub enum Command {
         /// CHC++ components to switch off: B, R, TB, MQ, PFC, RQ.
         #[arg(long, value_delimiter = ',')]
         chcpp_off: Vec<String>,
-        /// A view cell file (from `vislab viewcells`): adds algorithm `pvs`, which renders
-        /// the PVS of the camera's cell.
+        /// A view cell file (from `vislab viewcells` or `vislab subdivide`): adds the
+        /// algorithms `pvs`, which renders the PVS of the camera's cell, and `chcpp-pvs`,
+        /// CHC++ processing only the objects of that PVS (thesis 6.2.1).
         #[arg(long)]
         pvs: Option<PathBuf>,
         /// Visible pixels a query may report and still count as hidden (0: conservative).
@@ -481,7 +482,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 return Err(Error::new("--algorithms", "name at least one algorithm"));
             }
             // Every algorithm has its own device, plus the ground-truth render.
-            let copies = algorithms.len() as u64 + 1 + pvs.is_some() as u64;
+            let copies = algorithms.len() as u64 + 1 + 2 * pvs.is_some() as u64;
             crate::render::check_resolution(
                 width,
                 height,
@@ -496,8 +497,10 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             let profile = crate::profiles::load(&profile)?;
             let s = scene.load()?;
             if let Some(file) = &pvs {
-                specs.push(crate::cull::load_pvs(file, &s)?);
-                algorithms.push("pvs".into());
+                let cells = crate::cull::load_pvs(file, &s)?;
+                specs.push(crate::cull::Algorithm::Pvs(cells.clone()));
+                specs.push(crate::cull::Algorithm::ChcPlusPlusPvs(cells));
+                algorithms.extend(["pvs".into(), "chcpp-pvs".into()]);
             }
             let walk = s.path(&path)?;
             if frames == Some(0) {

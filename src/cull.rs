@@ -31,6 +31,8 @@ pub enum Algorithm {
     Opt,
     /// Render the PVS of the camera's view cell (thesis 6.2.1).
     Pvs(std::sync::Arc<vislab_culling::pvs::file::PvsCells>),
+    /// CHC++ processing only the objects in the PVS of the camera's view cell (6.2.1).
+    ChcPlusPlusPvs(std::sync::Arc<vislab_culling::pvs::file::PvsCells>),
 }
 
 impl Algorithm {
@@ -77,12 +79,19 @@ impl Algorithm {
             }
             Algorithm::Opt => Box::new(Opt),
             Algorithm::Pvs(cells) => Box::new(vislab_culling::pvs::culler::PvsCuller { cells: cells.clone() }),
+            Algorithm::ChcPlusPlusPvs(cells) => Box::new(vislab_culling::pvs::restricted::PvsRestricted {
+                cells: cells.clone(),
+                inner: Box::new(ChcPlusPlus::new(ChcPlusPlusParams::default())),
+            }),
         }
     }
 }
 
 /// Loads a view cell file for `scene`, refusing one made for another scene.
-pub fn load_pvs(path: &std::path::Path, scene: &LoadedScene) -> Result<Algorithm> {
+pub fn load_pvs(
+    path: &std::path::Path,
+    scene: &LoadedScene,
+) -> Result<std::sync::Arc<vislab_culling::pvs::file::PvsCells>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let cells = vislab_culling::pvs::file::PvsCells::parse(&text)
         .map_err(|(line, m)| Error::new(format!("{}:{line}", path.display()), m))?;
@@ -96,7 +105,7 @@ pub fn load_pvs(path: &std::path::Path, scene: &LoadedScene) -> Result<Algorithm
             ),
         ));
     }
-    Ok(Algorithm::Pvs(std::sync::Arc::new(cells)))
+    Ok(std::sync::Arc::new(cells))
 }
 
 /// What an experiment runs on.
@@ -176,6 +185,7 @@ pub fn run(
             frame,
             visible_leaves: &visible,
             materials: &materials,
+            potentially_visible: None,
         };
         let results: Vec<(FrameRow, FrameReport)> = cullers
             .par_iter_mut()
@@ -278,6 +288,7 @@ pub fn trace_algorithm(
             frame: f,
             visible_leaves: &visible,
             materials: &materials,
+            potentially_visible: None,
         };
         device.begin_frame(&camera, f);
         let report = culler.render_frame(&input, &mut device);

@@ -306,6 +306,9 @@ fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     let (pvs, vfc) = (&s["algorithms"]["pvs"], &s["algorithms"]["vfc"]);
     assert!(pvs["triangles_per_frame"].as_f64().unwrap() <= vfc["triangles_per_frame"].as_f64().unwrap(), "{s}");
     assert_eq!(vfc["wrong_pixels"], 0);
+    // CHC++ restricted to the PVS draws a subset of what PVS rendering draws.
+    let restricted = &s["algorithms"]["chcpp-pvs"];
+    assert!(restricted["triangles_per_frame"].as_f64().unwrap() <= pvs["triangles_per_frame"].as_f64().unwrap(), "{s}");
     std::fs::remove_dir_all(&cull_dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -19,6 +19,9 @@ pub struct FrameInput<'a> {
     pub visible_leaves: &'a [bool],
     /// Each object's material, for render queues sorted by material.
     pub materials: &'a [u32],
+    /// Per node: whether it holds a potentially visible object (PVS-restricted
+    /// rendering, thesis 6.2.1); `None` when every object is.
+    pub potentially_visible: Option<&'a [bool]>,
 }
 
 /// One answered query: the nodes it covered (several for a multi-query) and whether
@@ -125,7 +128,8 @@ pub fn box_distance(b: &Aabb, eye: glam::Vec3) -> f32 {
 
 /// Whether a node's box can be seen at all.
 pub fn in_frustum(input: &FrameInput<'_>, node: NodeId) -> bool {
-    input.frustum.classify(&input.hierarchy.node(node).bounds) != Containment::Outside
+    input.potentially_visible.is_none_or(|pv| pv[node as usize])
+        && input.frustum.classify(&input.hierarchy.node(node).bounds) != Containment::Outside
 }
 
 /// A query over a box the eye is inside, or that reaches the near plane, cannot be

@@ -8,6 +8,7 @@
 //! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1);
 //! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
 //! - [`file`] and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
+//!   [`restricted`] an online algorithm (CHC++) restricted to the PVS (6.2.1);
 //! - [`kd`] and [`auto_bsp`] — the baselines KD-CASM, KD-LASM, KD-VT and the
 //!   auto-partition BSP (3.4.5.3);
 //! - [`interleaved`] — INT, the interleaved view space ([`view_space`]) and object space
@@ -28,6 +29,7 @@ pub mod memory;
 pub mod object_space;
 pub mod partition_eval;
 pub mod render_cost;
+pub mod restricted;
 pub mod sampling;
 pub mod seq;
 pub mod view_space;
