@@ -8,6 +8,8 @@
 //! (a draw needs its material's shading state, a query the query state with colour and
 //! depth writes off); each switch is counted and costed as a state change.
 
+#[cfg(feature = "wgpu")]
+pub mod gpu;
 pub mod profile;
 pub mod sim;
 pub mod timeline;
