@@ -56,8 +56,32 @@ pub enum Command {
         view: ViewArgs,
         #[command(flatten)]
         size: SizeArgs,
+        /// sim (the CPU rasterizer: all four images) or wgpu (real hardware or lavapipe:
+        /// ids.png and depth.exr, read back from the GPU).
+        #[arg(long, default_value = "sim")]
+        backend: String,
+        /// wgpu: the first adapter whose name contains this (default: VISLAB_ADAPTER, or any).
+        #[arg(long)]
+        adapter: Option<String>,
         #[command(flatten)]
         output: OutArgs,
+    },
+    /// Measure the cost model's parameters on a wgpu adapter with micro-benchmarks and
+    /// write them as a profile file (draw, triangle, fragment, query, readback latency,
+    /// state change and CPU costs), for `--profile FILE` on the simulated device.
+    Calibrate {
+        /// Only wgpu can be calibrated.
+        #[arg(long, default_value = "wgpu")]
+        backend: String,
+        /// The first adapter whose name contains this (default: VISLAB_ADAPTER, or any).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// The profile's name (default: the file name without .toml).
+        #[arg(long)]
+        name: Option<String>,
+        /// The profile file to write (e.g. profiles/lavapipe.toml); nothing else is written.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Benchmarks printed as JSON: `raster` (rasterizer workloads), `device` (the
     /// simulated device's bookkeeping against plain rasterization).
@@ -133,6 +157,14 @@ pub enum Command {
         studies: bool,
         #[arg(long, default_value_t = 200)]
         study_frames: u32,
+        /// Where the algorithms run: sim (the simulated device, virtual clocks) or wgpu
+        /// (real hardware, or Mesa's lavapipe; then the simulator runs too and
+        /// fidelity.json compares them).
+        #[arg(long, default_value = "sim")]
+        backend: String,
+        /// wgpu: the first adapter whose name contains this (default: VISLAB_ADAPTER, or any).
+        #[arg(long)]
+        adapter: Option<String>,
         #[command(flatten)]
         output: OutArgs,
     },
@@ -350,11 +382,29 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             }
             Ok(())
         }
-        Command::Render { view: ViewArgs { scene, path, frame }, size: SizeArgs { width, height }, output } => {
+        Command::Render {
+            view: ViewArgs { scene, path, frame },
+            size: SizeArgs { width, height },
+            backend,
+            adapter,
+            output,
+        } => {
+            let backend = crate::cull::Backend::parse(&backend, adapter)?;
             let channels = vislab_raster::Channels { ids: true, gbuffer: true };
             crate::render::check_resolution(width, height, channels, 1, memory_limit)?;
             let s = scene.load()?;
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
+            if let crate::cull::Backend::Wgpu { adapter } = backend {
+                return crate::render::render_wgpu(
+                    &output.create()?,
+                    &s,
+                    &cam,
+                    frame,
+                    width,
+                    height,
+                    adapter.as_deref(),
+                );
+            }
             let dir = output.create()?;
             let mut r = vislab_raster::Rasterizer::new(width, height, channels);
             let f = crate::render::render_all(&mut r, &s, &cam, frame);
@@ -473,8 +523,14 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             frames,
             studies,
             study_frames,
+            backend,
+            adapter,
             output,
         } => {
+            let backend = crate::cull::Backend::parse(&backend, adapter)?;
+            if studies && backend != crate::cull::Backend::Sim {
+                return Err(Error::new("--studies", "the studies run on the simulated device (--backend sim)"));
+            }
             if batch == 0 {
                 return Err(Error::new("--batch 0", "batch size must be at least 1"));
             }
@@ -517,7 +573,29 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 shader_mode: vislab_raster::device::ShaderMode::Materials,
                 hierarchy: vislab_culling::HierarchyParams::default(),
             };
-            crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
+            match backend {
+                crate::cull::Backend::Sim => {
+                    crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
+                }
+                crate::cull::Backend::Wgpu { adapter } => {
+                    crate::fidelity::cull_wgpu(&dir, &setup, &algorithms, &specs, adapter)
+                }
+            }
+        }
+        Command::Calibrate { backend, adapter, name, out } => {
+            if backend != "wgpu" {
+                return Err(Error::new(format!("--backend {backend}"), "only wgpu can be calibrated"));
+            }
+            let name = name
+                .unwrap_or_else(|| out.file_stem().map_or("calibrated".into(), |s| s.to_string_lossy().into_owned()));
+            let c = crate::calibrate::calibrate(adapter.as_deref())?;
+            let text = crate::calibrate::profile_text(&c, &name);
+            std::fs::write(&out, &text).map_err(|e| Error::io(&out, e))?;
+            for (field, value, _) in &c.fields {
+                crate::say!("{field:<24} {value:12.4}");
+            }
+            crate::say!("wrote profile {name} of {} to {}", c.adapter, out.display());
+            Ok(())
         }
         Command::Ao(args) => crate::ao_cli::run(&args, memory_limit),
         Command::Viewcells(args) => crate::viewcells_cli::run(&args),

@@ -149,20 +149,80 @@ pub fn run(
     keep_frame: Option<u32>,
     progress: &indicatif::ProgressBar,
 ) -> Result<(Vec<Vec<FrameRow>>, Extras)> {
+    run_on(setup, algorithms, keep_frame, progress, &Backend::Sim)
+}
+
+/// Which device the algorithms run on.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// The simulated device with the setup's cost profile (virtual clocks).
+    Sim,
+    /// wgpu on the first adapter whose name contains `adapter` (wall-clock times).
+    Wgpu { adapter: Option<String> },
+}
+
+impl Backend {
+    /// `sim` or `wgpu`.
+    pub fn parse(name: &str, adapter: Option<String>) -> Result<Backend> {
+        match name {
+            "sim" => Ok(Backend::Sim),
+            "wgpu" => Ok(Backend::Wgpu { adapter }),
+            _ => Err(Error::new(format!("--backend {name}"), "unknown backend (expected sim or wgpu)")),
+        }
+    }
+}
+
+/// A device whose depth buffer the frame loop reads back for ground truth checks.
+trait FrameDevice: Device + Send {
+    fn depth(&mut self) -> Vec<f32>;
+}
+
+impl FrameDevice for SimDevice<'_> {
+    fn depth(&mut self) -> Vec<f32> {
+        self.frame_buffers().depth
+    }
+}
+
+impl FrameDevice for vislab_raster::device::gpu::GpuDevice<'_> {
+    fn depth(&mut self) -> Vec<f32> {
+        self.read_frame().depth
+    }
+}
+
+/// [`run`] on a chosen backend. On wgpu the algorithms run one after the other, so
+/// their wall-clock times do not disturb each other.
+pub fn run_on(
+    setup: &Setup<'_>,
+    algorithms: &[Algorithm],
+    keep_frame: Option<u32>,
+    progress: &indicatif::ProgressBar,
+    backend: &Backend,
+) -> Result<(Vec<Vec<FrameRow>>, Extras)> {
     let scene = &setup.scene.scene;
     let frames = setup.frames.min(setup.path.frames);
     if frames == 0 {
         return Err(Error::new("--frames", "no frames to run"));
     }
     let mut hierarchy = crate::build_hierarchy(scene, 0, setup.hierarchy);
-    let mut cullers: Vec<(Box<dyn Culler + Send>, SimDevice<'_>)> = algorithms
+    let mut cullers: Vec<(Box<dyn Culler + Send>, Box<dyn FrameDevice + '_>)> = algorithms
         .iter()
-        .map(|a| {
-            let mut d = SimDevice::new(scene, setup.profile.clone(), setup.width, setup.height, Channels::default());
-            d.shader_mode = setup.shader_mode;
-            (a.culler(setup), d)
+        .map(|a| -> Result<(Box<dyn Culler + Send>, Box<dyn FrameDevice + '_>)> {
+            let device: Box<dyn FrameDevice + '_> = match backend {
+                Backend::Sim => {
+                    let mut d =
+                        SimDevice::new(scene, setup.profile.clone(), setup.width, setup.height, Channels::default());
+                    d.shader_mode = setup.shader_mode;
+                    Box::new(d)
+                }
+                Backend::Wgpu { adapter } => Box::new(
+                    vislab_raster::device::gpu::GpuDevice::new(scene, setup.width, setup.height, adapter.as_deref())
+                        .map_err(|e| Error::new("--backend wgpu", e))?,
+                ),
+            };
+            Ok((a.culler(setup), device))
         })
-        .collect();
+        .collect::<Result<_>>()?;
+    let parallel = *backend == Backend::Sim;
     let materials: Vec<u32> = scene.objects.iter().map(|o| o.material).collect();
     let mut truth = Rasterizer::new(setup.width, setup.height, Channels { ids: true, gbuffer: false });
     let mut rows = vec![Vec::with_capacity(frames as usize); algorithms.len()];
@@ -187,32 +247,31 @@ pub fn run(
             materials: &materials,
             potentially_visible: None,
         };
-        let results: Vec<(FrameRow, FrameReport)> = cullers
-            .par_iter_mut()
-            .map(|(culler, device)| {
-                device.begin_frame(&camera, frame);
-                let report = culler.render_frame(&input, device);
-                let stats = device.end_frame();
-                let depth = device.frame_buffers().depth;
-                let row = FrameRow {
-                    stats,
-                    wasted_queries: wasted(&report, &hierarchy, &setup.profile),
-                    rendered_leaves: report.rendered_leaves.len() as u64,
-                    visible_leaves: visible_count,
-                    false_negative_leaves: ground_truth::false_negatives(
-                        &hierarchy,
-                        &leaf_of,
-                        &report.rendered_leaves,
-                        &gt.ids,
-                        &depth,
-                        &gt.depth,
-                    ),
-                    false_positive_leaves: ground_truth::false_positives(&visible, &report.rendered_leaves),
-                    wrong_pixels: ground_truth::wrong_pixels(&depth, &gt.depth),
-                };
-                (row, report)
-            })
-            .collect();
+        let one = |(culler, device): &mut (Box<dyn Culler + Send>, Box<dyn FrameDevice + '_>)| {
+            device.begin_frame(&camera, frame);
+            let report = culler.render_frame(&input, device.as_mut());
+            let stats = device.end_frame();
+            let depth = device.depth();
+            let row = FrameRow {
+                stats,
+                wasted_queries: wasted(&report, &hierarchy, &setup.profile),
+                rendered_leaves: report.rendered_leaves.len() as u64,
+                visible_leaves: visible_count,
+                false_negative_leaves: ground_truth::false_negatives(
+                    &hierarchy,
+                    &leaf_of,
+                    &report.rendered_leaves,
+                    &gt.ids,
+                    &depth,
+                    &gt.depth,
+                ),
+                false_positive_leaves: ground_truth::false_positives(&visible, &report.rendered_leaves),
+                wrong_pixels: ground_truth::wrong_pixels(&depth, &gt.depth),
+            };
+            (row, report)
+        };
+        let results: Vec<(FrameRow, FrameReport)> =
+            if parallel { cullers.par_iter_mut().map(one).collect() } else { cullers.iter_mut().map(one).collect() };
         for (k, (row, report)) in results.into_iter().enumerate() {
             rows[k].push(row);
             if keep_frame == Some(frame) {

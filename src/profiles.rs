@@ -5,10 +5,11 @@ use std::path::Path;
 use vislab_raster::device::CostProfile;
 
 /// The profiles shipped in `profiles/`.
-pub const BUILT_IN: [(&str, &str); 3] = [
+pub const BUILT_IN: [(&str, &str); 4] = [
     ("gf8800", include_str!("../profiles/gf8800.toml")),
     ("modern-desktop", include_str!("../profiles/modern-desktop.toml")),
     ("tiler-mobile", include_str!("../profiles/tiler-mobile.toml")),
+    ("lavapipe", include_str!("../profiles/lavapipe.toml")),
 ];
 
 /// A built-in profile by name, or a profile file.

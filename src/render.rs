@@ -81,3 +81,30 @@ fn draw_call(o: &vislab_raster::Object, id: usize, frame: u32) -> DrawCall<'_> {
         material: o.material,
     }
 }
+
+/// Renders every object on a wgpu adapter and writes what it reads back: ids.png and
+/// depth.exr (channel `depth`).
+pub fn render_wgpu(
+    dir: &crate::experiment::OutDir,
+    s: &LoadedScene,
+    camera: &Camera,
+    frame: u32,
+    width: u32,
+    height: u32,
+    adapter: Option<&str>,
+) -> Result<()> {
+    use vislab_raster::device::Device;
+    let mut d = vislab_raster::device::gpu::GpuDevice::new(&s.scene, width, height, adapter)
+        .map_err(|e| Error::new("--backend wgpu", e))?;
+    d.begin_frame(camera, frame);
+    (0..s.scene.objects.len() as u32).for_each(|o| d.draw(o));
+    let f = d.read_frame();
+    d.end_frame();
+    let fail = |e: String| Error::new(dir.root().display().to_string(), e);
+    vislab_raster::images::write_png(&dir.path("ids.png")?, width, height, &vislab_raster::images::id_colours(&f.ids))
+        .map_err(fail)?;
+    vislab_raster::images::write_exr(&dir.path("depth.exr")?, width, height, "wgpu", vec![("depth", f.depth)])
+        .map_err(fail)?;
+    crate::say!("wrote ids.png and depth.exr from {} to {}", d.adapter, dir.root().display());
+    Ok(())
+}

@@ -151,3 +151,41 @@ fn chcpp_renders_the_same_visible_set_on_both_backends() {
         }
     }
 }
+
+#[test]
+fn calibration_measures_a_profile_the_simulator_accepts() {
+    let s = scenes::load("cathedral", Scale::Tiny, 1).unwrap();
+    if gpu(&s).is_none() {
+        return;
+    }
+    let c = vislab::calibrate::calibrate(None).unwrap();
+    let p = CostProfile::parse(&vislab::calibrate::profile_text(&c, "measured"), "measured.toml").unwrap();
+    assert_eq!(p.name, "measured");
+    // Drawing, querying and waiting for a result cost time on any adapter.
+    assert!(p.cpu_draw_us + p.gpu_draw_us > 0.0 && p.cpu_query_us > 0.0 && p.readback_latency_us > 0.0, "{p:?}");
+}
+
+#[test]
+fn cull_on_wgpu_reports_the_fidelity_of_the_simulator() {
+    let s = scenes::load("office", Scale::Tiny, 1).unwrap();
+    if gpu(&s).is_none() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("vislab-wgpu-cull-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vislab"))
+        .args(["cull", "--scene", "office", "--scale", "tiny", "--path", "orbit", "--frames", "8", "--width", "96"])
+        .args(["--height", "72", "--algorithms", "vfc,chcpp", "--backend", "wgpu", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("fidelity.json")).unwrap()).unwrap();
+    let keys: Vec<&str> = v["algorithms"]["chcpp"].as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["frame_ms", "queries", "state_changes", "draw_calls"]);
+    // Both backends ran the same algorithm code on the same frames: CHC++ issues queries
+    // on both, and VFC's draw calls are identical frame by frame.
+    assert!(v["algorithms"]["chcpp"]["queries"]["mean_ratio"].as_f64().unwrap() > 0.0, "{v}");
+    assert!((v["algorithms"]["vfc"]["draw_calls"]["mean_ratio"].as_f64().unwrap() - 1.0).abs() < 1e-12, "{v}");
+    assert!(dir.join("sim").join("summary.json").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -96,7 +96,10 @@ pub struct GpuDevice<'a> {
     frame: u32,
     view_proj: Mat4,
     pending: Vec<Command>,
-    uniform_bytes: Vec<(u64, [u8; 80])>,
+    /// Uniform slots written since the last flush: the first slot and their bytes (slots
+    /// are handed out in order, so they are contiguous and go up in one write).
+    uniform_first: u64,
+    uniform_bytes: Vec<u8>,
     next_slot: u64,
     next_query: u32,
     /// Per query handle this frame: (query index, batch) once submitted.
@@ -274,6 +277,7 @@ impl<'a> GpuDevice<'a> {
             frame: 0,
             view_proj: Mat4::IDENTITY,
             pending: vec![],
+            uniform_first: 0,
             uniform_bytes: vec![],
             next_slot: 1,
             next_query: 0,
@@ -302,7 +306,12 @@ impl<'a> GpuDevice<'a> {
             bytes[4 * i..4 * i + 4].copy_from_slice(&v.to_le_bytes());
         }
         bytes[64..68].copy_from_slice(&id.to_le_bytes());
-        self.uniform_bytes.push((slot, bytes));
+        if self.uniform_bytes.is_empty() {
+            self.uniform_first = slot;
+        }
+        let at = ((slot - self.uniform_first) * SLOT) as usize;
+        self.uniform_bytes.resize(at + SLOT as usize, 0);
+        self.uniform_bytes[at..at + 80].copy_from_slice(&bytes);
     }
 
     /// Submits the recorded draws and queries as one render pass, resolves its queries
@@ -311,8 +320,9 @@ impl<'a> GpuDevice<'a> {
         if self.pending.is_empty() && self.cleared {
             return;
         }
-        for (slot, bytes) in self.uniform_bytes.drain(..) {
-            self.queue.write_buffer(&self.uniforms, slot * SLOT, &bytes);
+        if !self.uniform_bytes.is_empty() {
+            self.queue.write_buffer(&self.uniforms, self.uniform_first * SLOT, &self.uniform_bytes);
+            self.uniform_bytes.clear();
         }
         let new_vertices = &self.box_vertices[self.box_flushed as usize..];
         if !new_vertices.is_empty() {

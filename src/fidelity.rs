@@ -1,0 +1,146 @@
+//! `vislab cull --backend wgpu`: the algorithms on real hardware (or lavapipe), then the
+//! same walkthrough on the simulated device with the chosen profile, and how faithful
+//! the simulator is: per algorithm the Pearson correlation and mean ratio of per-frame
+//! times, queries and state changes (issue 9).
+
+use crate::charts::{self, Chart, Series};
+use crate::cull::{run, run_on, Algorithm, Backend, FrameRow, Setup};
+use crate::cull_output::{summary, write_frames_csv, write_main_charts};
+use crate::error::Result;
+use crate::experiment::{progress, OutDir};
+use serde_json::{json, Map, Value};
+
+/// Pearson's r of two series (NaN when either is constant).
+pub fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()) as f64;
+    if n < 2.0 {
+        return f64::NAN;
+    }
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// Correlation and mean ratio (simulated / measured) of one per-frame figure.
+fn compare(sim: &[FrameRow], real: &[FrameRow], f: fn(&FrameRow) -> f64) -> Value {
+    let (s, r): (Vec<f64>, Vec<f64>) = sim.iter().zip(real).map(|(a, b)| (f(a), f(b))).unzip();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    json!({"pearson_r": pearson(&s, &r), "mean_ratio": mean(&s) / mean(&r)})
+}
+
+/// Runs `specs` on wgpu and on the simulator; writes summary.json, frames.csv and charts
+/// of the wgpu run, sim/ with the simulated run, and fidelity.json with the comparison.
+pub fn cull_wgpu(
+    out: &OutDir,
+    setup: &Setup<'_>,
+    names: &[String],
+    specs: &[Algorithm],
+    adapter: Option<String>,
+) -> Result<()> {
+    let bar = progress(0, "culling on wgpu");
+    let backend = Backend::Wgpu { adapter };
+    let (real, _) = run_on(setup, specs, None, &bar, &backend)?;
+    bar.finish_and_clear();
+    let name = vislab_raster::device::gpu::GpuDevice::new(
+        &setup.scene.scene,
+        1,
+        1,
+        match &backend {
+            Backend::Wgpu { adapter } => adapter.as_deref(),
+            Backend::Sim => None,
+        },
+    )
+    .map(|d| d.adapter)
+    .unwrap_or_default();
+    let frames = real.first().map_or(0, |r| r.len());
+    let scene = &setup.scene.scene.name;
+    out.write_json(
+        "summary.json",
+        &summary(scene, &setup.path.name, &format!("wgpu: {name}"), frames, setup.width, setup.height, names, &real),
+    )?;
+    write_frames_csv(out, names, &real)?;
+    write_main_charts(out, &format!("{scene} {} (wgpu: {name})", setup.path.name), names, &real)?;
+    let bar = progress(0, "culling on the simulator");
+    let (sim, _) = run(setup, specs, None, &bar)?;
+    bar.finish_and_clear();
+    let sim_dir = OutDir::create(&out.root().join("sim"), true)?;
+    sim_dir.write_json(
+        "summary.json",
+        &summary(scene, &setup.path.name, &setup.profile.name, frames, setup.width, setup.height, names, &sim),
+    )?;
+    write_frames_csv(&sim_dir, names, &sim)?;
+    let mut algorithms = Map::new();
+    let mut series = vec![];
+    for ((n, s), r) in names.iter().zip(&sim).zip(&real) {
+        algorithms.insert(
+            n.clone(),
+            json!({
+                "frame_ms": compare(s, r, |x| x.stats.frame_ms),
+                "queries": compare(s, r, |x| x.stats.queries() as f64),
+                "state_changes": compare(s, r, |x| x.stats.state_changes as f64),
+                "draw_calls": compare(s, r, |x| x.stats.draw_calls as f64),
+            }),
+        );
+        series.push(Series {
+            label: format!("{n} measured"),
+            points: r.iter().enumerate().map(|(i, x)| (i as f64, x.stats.frame_ms)).collect(),
+        });
+        series.push(Series {
+            label: format!("{n} simulated"),
+            points: s.iter().enumerate().map(|(i, x)| (i as f64, x.stats.frame_ms)).collect(),
+        });
+    }
+    let fidelity = json!({
+        "adapter": name,
+        "profile": setup.profile.name,
+        "scene": scene,
+        "path": setup.path.name,
+        "frames": frames,
+        "algorithms": algorithms,
+    });
+    out.write_json("fidelity.json", &fidelity)?;
+    charts::save(
+        out,
+        "fidelity",
+        &Chart::Line {
+            title: format!(
+                "{scene} {}: measured on {name} against simulated ({})",
+                setup.path.name, setup.profile.name
+            ),
+            x_label: "frame".into(),
+            y_label: "frame time (ms)".into(),
+            series,
+        },
+    )?;
+    for (n, v) in &algorithms {
+        crate::say!(
+            "{n:<8} frame time r = {:.3}, simulated/measured = {:.3}; queries r = {:.3}; state changes r = {:.3}",
+            v["frame_ms"]["pearson_r"].as_f64().unwrap_or(f64::NAN),
+            v["frame_ms"]["mean_ratio"].as_f64().unwrap_or(f64::NAN),
+            v["queries"]["pearson_r"].as_f64().unwrap_or(f64::NAN),
+            v["state_changes"]["pearson_r"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    crate::say!("wrote summary.json, frames.csv, charts, sim/ and fidelity.json to {}", out.root().display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pearson;
+
+    #[test]
+    fn pearson_is_one_for_a_line_and_minus_one_for_its_mirror() {
+        let a = [1.0, 2.0, 3.0, 5.0];
+        let b: Vec<f64> = a.iter().map(|x| 3.0 * x + 1.0).collect();
+        let c: Vec<f64> = a.iter().map(|x| -x).collect();
+        assert!((pearson(&a, &b) - 1.0).abs() < 1e-12);
+        assert!((pearson(&a, &c) + 1.0).abs() < 1e-12);
+        assert!(pearson(&a, &[2.0; 4]).is_nan());
+    }
+}
