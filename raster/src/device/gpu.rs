@@ -30,6 +30,9 @@ const QUERY_CAPACITY: u32 = 4096;
 const BOX_VERTICES: u64 = 36 * 8192;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const IDS: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+/// Depth is also written, as f32 bits, to an integer colour target: GL can neither copy
+/// depth textures to buffers nor render to float targets.
+const DEPTH_COPY: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 
 const SHADER: &str = r#"
 struct Draw { mvp: mat4x4<f32>, id: u32 };
@@ -37,8 +40,9 @@ struct Draw { mvp: mat4x4<f32>, id: u32 };
 @vertex fn vs(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> {
     return d.mvp * vec4<f32>(p, 1.0);
 }
-@fragment fn fs() -> @location(0) u32 {
-    return d.id;
+struct Out { @location(0) id: u32, @location(1) z: u32 };
+@fragment fn fs(@builtin(position) p: vec4<f32>) -> Out {
+    return Out(d.id, bitcast<u32>(p.z));
 }
 "#;
 
@@ -79,7 +83,8 @@ pub struct GpuDevice<'a> {
     width: u32,
     height: u32,
     depth_view: wgpu::TextureView,
-    depth: wgpu::Texture,
+    depth_copy_view: wgpu::TextureView,
+    depth_copy: wgpu::Texture,
     ids_view: wgpu::TextureView,
     ids: wgpu::Texture,
     draw_pipeline: wgpu::RenderPipeline,
@@ -150,7 +155,7 @@ impl<'a> GpuDevice<'a> {
             })
         };
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-        let (depth, ids) = (texture(DEPTH, usage), texture(IDS, usage));
+        let (depth, depth_copy, ids) = (texture(DEPTH, usage), texture(DEPTH_COPY, usage), texture(IDS, usage));
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("vislab"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -206,11 +211,13 @@ impl<'a> GpuDevice<'a> {
                     module: &module,
                     entry_point: Some("fs"),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: IDS,
-                        blend: None,
-                        write_mask: if writes { wgpu::ColorWrites::ALL } else { wgpu::ColorWrites::empty() },
-                    })],
+                    targets: &[IDS, DEPTH_COPY].map(|format| {
+                        Some(wgpu::ColorTargetState {
+                            format,
+                            blend: None,
+                            write_mask: if writes { wgpu::ColorWrites::ALL } else { wgpu::ColorWrites::empty() },
+                        })
+                    }),
                 }),
                 multiview_mask: None,
                 cache: None,
@@ -260,7 +267,8 @@ impl<'a> GpuDevice<'a> {
             width,
             height,
             depth_view: depth.create_view(&Default::default()),
-            depth,
+            depth_copy_view: depth_copy.create_view(&Default::default()),
+            depth_copy,
             ids_view: ids.create_view(&Default::default()),
             ids,
             draw_pipeline,
@@ -337,19 +345,22 @@ impl<'a> GpuDevice<'a> {
             let load = !std::mem::replace(&mut self.cleared, true);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: None,
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.ids_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: if load {
-                            wgpu::LoadOp::Clear(wgpu::Color { r: u32::MAX as f64, g: 0.0, b: 0.0, a: 0.0 })
-                        } else {
-                            wgpu::LoadOp::Load
-                        },
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: &[(&self.ids_view, u32::MAX as f64), (&self.depth_copy_view, 1f32.to_bits() as f64)]
+                    .map(|(view, clear)| {
+                        Some(wgpu::RenderPassColorAttachment {
+                            view,
+                            depth_slice: None,
+                            resolve_target: None,
+                            ops: wgpu::Operations {
+                                load: if load {
+                                    wgpu::LoadOp::Clear(wgpu::Color { r: clear, g: 0.0, b: 0.0, a: 0.0 })
+                                } else {
+                                    wgpu::LoadOp::Load
+                                },
+                                store: wgpu::StoreOp::Store,
+                            },
+                        })
+                    }),
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.depth_view,
                     depth_ops: Some(wgpu::Operations {
@@ -480,7 +491,7 @@ impl<'a> GpuDevice<'a> {
             }
             words
         };
-        let depth = read(&self.depth, wgpu::TextureAspect::DepthOnly).into_iter().map(f32::from_bits).collect();
+        let depth = read(&self.depth_copy, wgpu::TextureAspect::All).into_iter().map(f32::from_bits).collect();
         let ids = read(&self.ids, wgpu::TextureAspect::All);
         GpuFrame { depth, ids }
     }
