@@ -189,3 +189,19 @@ fn cull_on_wgpu_reports_the_fidelity_of_the_simulator() {
     assert!(dir.join("sim").join("summary.json").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn gpu_time_is_measured_where_the_adapter_has_timestamps() {
+    let s = scenes::load("city", Scale::Tiny, 1).unwrap();
+    let Some(mut g) = gpu(&s) else { return };
+    let (camera, frame) = views(&s)[0];
+    g.begin_frame(&camera, frame);
+    (0..s.scene.objects.len() as u32).for_each(|o| g.draw(o));
+    let stats = g.end_frame();
+    if g.has_timestamps() {
+        assert!(stats.gpu_busy_ms > 0.0 && stats.gpu_busy_ms <= stats.frame_ms, "{stats:?}");
+    } else {
+        eprintln!("{} has no timestamp queries: GPU time is not measured", g.adapter);
+        assert_eq!(stats.gpu_busy_ms, 0.0);
+    }
+}

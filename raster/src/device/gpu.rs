@@ -8,7 +8,9 @@
 //! the GPU works while the CPU goes on; a query's result is resolved into a buffer that is
 //! mapped asynchronously, so [`Device::poll`] sees real availability and
 //! [`Device::wait`] really blocks. A multi-query draws all its boxes inside one occlusion
-//! query. Times are wall-clock milliseconds of this machine.
+//! query. Frame and CPU times are wall-clock milliseconds of this machine; GPU busy time
+//! comes from timestamps at the start and end of every pass where the adapter offers
+//! timestamp queries (zero otherwise).
 //!
 //! The adapter comes from `WGPU_BACKEND` (vulkan, gl, …) and a name filter (the `adapter`
 //! argument or `VISLAB_ADAPTER`); with no adapter, [`GpuDevice::new`] says so.
@@ -61,6 +63,7 @@ enum Command {
 struct Batch {
     first: u32,
     count: u32,
+    /// The counts, then (with timestamps) the pass's start and end ticks.
     readback: wgpu::Buffer,
     /// 0 mapping, 1 mapped, 2 failed.
     mapped: Arc<AtomicU8>,
@@ -98,6 +101,12 @@ pub struct GpuDevice<'a> {
     box_flushed: u64,
     query_set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
+    /// Start and end of each pass, where the adapter offers timestamp queries.
+    timestamps: Option<(wgpu::QuerySet, wgpu::Buffer)>,
+    /// Nanoseconds per timestamp tick.
+    tick_ns: f64,
+    /// GPU time of this frame's passes so far.
+    gpu_ns: f64,
     frame: u32,
     view_proj: Mat4,
     pending: Vec<Command>,
@@ -136,12 +145,29 @@ impl<'a> GpuDevice<'a> {
                 (None, false) => "no usable adapter".to_string(),
             })?;
         let name = adapter_name(&chosen);
+        let timestamp_feature = chosen.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(chosen.request_device(&wgpu::DeviceDescriptor {
             label: Some("vislab"),
+            required_features: timestamp_feature,
             required_limits: chosen.limits(),
             ..Default::default()
         }))
         .map_err(|e| format!("{name}: {e}"))?;
+        let timestamps = (!timestamp_feature.is_empty()).then(|| {
+            let set = device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            });
+            let resolve = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamp resolve"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            (set, resolve)
+        });
+        let tick_ns = queue.get_timestamp_period() as f64;
         let texture = |format, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: None,
@@ -282,6 +308,9 @@ impl<'a> GpuDevice<'a> {
             box_flushed: 0,
             query_set,
             resolve,
+            timestamps,
+            tick_ns,
+            gpu_ns: 0.0,
             frame: 0,
             view_proj: Mat4::IDENTITY,
             pending: vec![],
@@ -369,7 +398,11 @@ impl<'a> GpuDevice<'a> {
                     }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: None,
+                timestamp_writes: self.timestamps.as_ref().map(|(set, _)| wgpu::RenderPassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                }),
                 occlusion_query_set: Some(&self.query_set),
                 multiview_mask: None,
             });
@@ -396,18 +429,25 @@ impl<'a> GpuDevice<'a> {
                 }
             }
         }
-        let batch = (first != u32::MAX).then(|| {
-            let count = last - first + 1;
+        let (first, count) = if first == u32::MAX { (0, 0) } else { (first, last - first + 1) };
+        let batch = (count > 0 || self.timestamps.is_some()).then(|| {
+            let stamps = if self.timestamps.is_some() { 16 } else { 0 };
             let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("query results"),
-                size: count as u64 * 8,
+                size: count as u64 * 8 + stamps,
                 usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
             // Resolved to the start of the buffer (offsets must be 256-aligned) and copied
             // out in the same submission, so batches never overwrite each other.
-            encoder.resolve_query_set(&self.query_set, first..last + 1, &self.resolve, 0);
-            encoder.copy_buffer_to_buffer(&self.resolve, 0, &readback, 0, count as u64 * 8);
+            if count > 0 {
+                encoder.resolve_query_set(&self.query_set, first..first + count, &self.resolve, 0);
+                encoder.copy_buffer_to_buffer(&self.resolve, 0, &readback, 0, count as u64 * 8);
+            }
+            if let Some((set, resolve)) = &self.timestamps {
+                encoder.resolve_query_set(set, 0..2, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, &readback, count as u64 * 8, 16);
+            }
             Batch { first, count, readback, mapped: Arc::new(AtomicU8::new(0)), read: false }
         });
         self.queue.submit([encoder.finish()]);
@@ -436,7 +476,12 @@ impl<'a> GpuDevice<'a> {
         };
         batch.readback.unmap();
         batch.read = true;
-        let first = batch.first;
+        let (first, count) = (batch.first, batch.count as usize);
+        if self.timestamps.is_some() {
+            if let [start, end] = counts[count..] {
+                self.gpu_ns += end.saturating_sub(start) as f64 * self.tick_ns;
+            }
+        }
         for (h, (index, owner)) in self.handles.iter().enumerate() {
             if *owner == Some(b) {
                 self.results[h] = Some(counts.get((index - first) as usize).copied().unwrap_or(0));
@@ -451,6 +496,11 @@ impl<'a> GpuDevice<'a> {
         for b in 0..self.batches.len() {
             self.read_batch(b);
         }
+    }
+
+    /// Whether the adapter measures GPU time with timestamp queries.
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps.is_some()
     }
 
     /// Reads the current depth and ids back (waits for the GPU).
@@ -530,6 +580,7 @@ impl Device for GpuDevice<'_> {
         self.frame = frame;
         self.view_proj = camera.projection(self.width as f32 / self.height as f32) * camera.view();
         self.stats = FrameStats::default();
+        self.gpu_ns = 0.0;
         self.state = None;
         self.cleared = false;
         self.next_slot = 1;
@@ -639,6 +690,10 @@ impl Device for GpuDevice<'_> {
         let mut s = self.stats;
         s.frame_ms = self.frame_start.elapsed().as_secs_f64() * 1e3;
         s.cpu_busy_ms = (s.frame_ms - s.cpu_stall_ms).max(0.0);
+        if self.timestamps.is_some() {
+            s.gpu_busy_ms = self.gpu_ns * 1e-6;
+            s.gpu_idle_ms = (s.frame_ms - s.gpu_busy_ms).max(0.0);
+        }
         s
     }
 }
