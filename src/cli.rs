@@ -578,7 +578,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                     crate::cull_studies::run_all(&dir, &setup, &algorithms, &specs, studies, study_frames)
                 }
                 crate::cull::Backend::Wgpu { adapter } => {
-                    crate::fidelity::cull_wgpu(&dir, &setup, &algorithms, &specs, adapter)
+                    crate::fidelity::cull_wgpu(&dir, &setup, &algorithms, &specs, adapter).map(|_| ())
                 }
             }
         }

@@ -34,14 +34,15 @@ fn compare(sim: &[FrameRow], real: &[FrameRow], f: fn(&FrameRow) -> f64) -> Valu
 }
 
 /// Runs `specs` on wgpu and on the simulator; writes summary.json, frames.csv and charts
-/// of the wgpu run, sim/ with the simulated run, and fidelity.json with the comparison.
+/// of the wgpu run, sim/ with the simulated run, and fidelity.json with the comparison,
+/// which it returns with the mean frame times of both runs.
 pub fn cull_wgpu(
     out: &OutDir,
     setup: &Setup<'_>,
     names: &[String],
     specs: &[Algorithm],
     adapter: Option<String>,
-) -> Result<()> {
+) -> Result<Value> {
     let bar = progress(0, "culling on wgpu");
     let backend = Backend::Wgpu { adapter };
     let (real, _) = run_on(setup, specs, None, &bar, &backend)?;
@@ -127,7 +128,67 @@ pub fn cull_wgpu(
         );
     }
     crate::say!("wrote summary.json, frames.csv, charts, sim/ and fidelity.json to {}", out.root().display());
-    Ok(())
+    Ok(json!({"fidelity": fidelity, "measured": mean_frame_ms(&real), "simulated": mean_frame_ms(&sim)}))
+}
+
+fn mean_frame_ms(rows: &[Vec<FrameRow>]) -> Vec<f64> {
+    rows.iter().map(|r| r.iter().map(|x| x.stats.frame_ms).sum::<f64>() / r.len().max(1) as f64).collect()
+}
+
+/// How one frame compares on wgpu and on the CPU rasterizer.
+pub struct CrossCheck {
+    pub adapter: String,
+    /// Pixels whose depth differs (relative 1e-5), and whose object id differs.
+    pub depth_differ: f64,
+    pub ids_differ: f64,
+    /// Hierarchy node queries (against half the objects drawn) classified alike.
+    pub queries_agree: f64,
+    pub queries: usize,
+}
+
+/// Renders a frame of `s` at `frame` of its first walkthrough on both backends.
+pub fn cross_check(
+    s: &crate::scenes::LoadedScene,
+    width: u32,
+    height: u32,
+    adapter: Option<&str>,
+) -> Result<CrossCheck> {
+    use vislab_raster::device::{CostProfile, Device, SimDevice};
+    let mut g = vislab_raster::device::gpu::GpuDevice::new(&s.scene, width, height, adapter)
+        .map_err(|e| crate::Error::new("--backend wgpu", e))?;
+    let channels = vislab_raster::Channels { ids: true, gbuffer: false };
+    let mut c = SimDevice::new(&s.scene, CostProfile::zero("cross-check"), width, height, channels);
+    let path = &s.paths[0];
+    let frame = path.frames / 4;
+    let camera = path.camera(frame);
+    for d in [&mut c as &mut dyn Device, &mut g] {
+        d.begin_frame(&camera, frame);
+        (0..s.scene.objects.len() as u32).for_each(|o| d.draw(o));
+    }
+    let (gf, cf) = (g.read_frame(), c.frame_buffers());
+    g.end_frame();
+    c.end_frame();
+    let n = (width * height) as f64;
+    let depth_differ =
+        cf.depth.iter().zip(&gf.depth).filter(|(a, b)| (**a - **b).abs() > 1e-5 * a.abs().max(1e-3)).count() as f64 / n;
+    let ids_differ = cf.ids.iter().zip(&gf.ids).filter(|(a, b)| a != b).count() as f64 / n;
+    let h = crate::build_hierarchy(&s.scene, frame, vislab_culling::HierarchyParams::default());
+    let mut answers = vec![];
+    for d in [&mut c as &mut dyn Device, &mut g] {
+        d.begin_frame(&camera, frame);
+        (0..s.scene.objects.len() as u32).step_by(2).for_each(|o| d.draw(o));
+        let handles: Vec<_> = h.nodes.iter().map(|node| d.issue_query(&[node.bounds])).collect();
+        answers.push(handles.into_iter().map(|q| d.wait(q) > 0).collect::<Vec<bool>>());
+        d.end_frame();
+    }
+    let agree = answers[0].iter().zip(&answers[1]).filter(|(a, b)| a == b).count();
+    Ok(CrossCheck {
+        adapter: g.adapter.clone(),
+        depth_differ,
+        ids_differ,
+        queries_agree: agree as f64 / h.nodes.len().max(1) as f64,
+        queries: h.nodes.len(),
+    })
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@ pub mod report;
 pub mod report_ao;
 pub mod report_subdivide;
 pub mod report_viewcells;
+pub mod report_wgpu;
 pub mod rng;
 pub mod scenes;
 pub mod subdivide;

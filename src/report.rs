@@ -3,7 +3,8 @@
 //! the experiments land: scenes with overview renders, online occlusion culling on the
 //! city and powerplant walkthroughs with the reproduction table of thesis 4.4, and
 //! ambient occlusion on the cathedral (chapter 5), view cells on the city and the office
-//! (3.2–3.4), and the interleaved subdivision on the same two (3.5).
+//! (3.2–3.4), the interleaved subdivision on the same two (3.5), and the wgpu backend's
+//! cross-check and the simulator's fidelity.
 
 use crate::charts::{self, Chart};
 use crate::cull::{run, Algorithm, Setup};
@@ -40,6 +41,7 @@ pub fn run_report(out: &OutDir, quick: bool) -> Result<()> {
     html += &crate::report_ao::ao_section(out, &crate::report_ao::AoPlan::new(quick))?;
     html += &crate::report_viewcells::viewcell_section(out, &crate::report_viewcells::ViewCellPlan::new(quick))?;
     html += &crate::report_subdivide::subdivide_section(out, &crate::report_subdivide::SubdividePlan::new(quick))?;
+    html += &crate::report_wgpu::wgpu_section(out, quick)?;
     let page = format!(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>vislab report</title>\n<style>\
 body{{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse;margin:1em 0}}\
