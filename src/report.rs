@@ -201,17 +201,17 @@ the tables count them. A claim not reproduced is a finding, explained in the REA
                 f("triangles_per_frame"), f("stall_ms_per_frame"), f("gpu_idle_ms_per_frame"), v["false_negative_leaves"], v["wrong_pixels"]
             );
         }
-        html += "</table>\n<table><tr><th>claim of the thesis</th><th>measured</th><th>reproduced</th></tr>\n";
-        for c in table["claims"].as_array().into_iter().flatten() {
-            let _ = writeln!(
-                html,
-                "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
-                c["claim"].as_str().unwrap_or(""),
-                c["measured"].as_str().unwrap_or(""),
-                if c["reproduced"] == true { "yes" } else { "no" }
-            );
-        }
         html += "</table>\n";
+        let claims: Vec<(String, String, bool)> = table["claims"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|c| {
+                let text = |k: &str| c[k].as_str().unwrap_or("").to_string();
+                (text("claim"), text("measured"), c["reproduced"] == true)
+            })
+            .collect();
+        html += &claims_table(&claims);
         let mut charts = vec![("frame_times", "Simulated frame time per frame (thesis fig. 4.1, 4.8): look for CHC's spikes where visibility changes and how close CHC++ stays to OPT."), ("queries", "Occlusion queries per frame (fig. 4.11 left): multi-queries and skipped tests of visible nodes cut CHC++'s count."), ("state_changes", "Render state changes per frame (fig. 4.11 middle): batching cuts CHC++'s by one to two orders of magnitude.")];
         if studies {
             charts.extend([
@@ -233,4 +233,18 @@ the tables count them. A claim not reproduced is a finding, explained in the REA
         html += &teaching;
     }
     Ok(html)
+}
+
+/// The table of the thesis's claims: claim, what was measured, whether it holds.
+pub fn claims_table<C: AsRef<str>>(claims: &[(C, String, bool)]) -> String {
+    let mut html = String::from("<table><tr><th>claim of the thesis</th><th>measured</th><th>reproduced</th></tr>\n");
+    for (claim, measured, ok) in claims {
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{measured}</td><td>{}</td></tr>",
+            claim.as_ref(),
+            if *ok { "yes" } else { "no" }
+        );
+    }
+    html + "</table>\n"
 }

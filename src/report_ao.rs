@@ -176,10 +176,5 @@ fn claims(sum: &Value, sweep: &[crate::ao_experiment::SweepPoint]) -> String {
             m("tssao", "flicker") < m("ssao-ritschel", "flicker"),
         ),
     ];
-    let mut html = String::from("<table><tr><th>claim of the thesis</th><th>measured</th><th>reproduced</th></tr>\n");
-    for (claim, measured, ok) in rows {
-        let _ =
-            writeln!(html, "<tr><td>{claim}</td><td>{measured}</td><td>{}</td></tr>", if ok { "yes" } else { "no" });
-    }
-    html + "</table>\n"
+    crate::report::claims_table(&rows)
 }

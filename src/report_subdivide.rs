@@ -97,15 +97,7 @@ the budget.</p>\n",
                 build(Method::Int) > seq_build,
             ),
         ];
-        html += "<table><tr><th>claim of the thesis</th><th>measured</th><th>reproduced</th></tr>\n";
-        for (claim, measured, ok) in claims {
-            let _ = writeln!(
-                html,
-                "<tr><td>{claim}</td><td>{measured}</td><td>{}</td></tr>",
-                if ok { "yes" } else { "no" }
-            );
-        }
-        html += "</table>\n";
+        html += &crate::report::claims_table(&claims);
         let figures = [
             ("render_cost_memory.svg", "Expected render cost against memory along each construction, measured with the evaluation samples (fig. 3.17 centre/bottom)."),
             ("cells_per_object.svg", "View cells per object as the subdivision proceeds: SEQ's grows steadily, INT's adapts (fig. 3.18 left)."),

@@ -122,15 +122,7 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
                 ["avs", "avm", "kd-casm", "kd-lasm", "kd-vt"].iter().all(|&n| cost("bsp") >= cost(n)),
             ),
         ];
-        html += "<table><tr><th>claim of the thesis</th><th>measured</th><th>reproduced</th></tr>\n";
-        for (claim, measured, ok) in claims {
-            let _ = writeln!(
-                html,
-                "<tr><td>{claim}</td><td>{measured}</td><td>{}</td></tr>",
-                if ok { "yes" } else { "no" }
-            );
-        }
-        html += "</table>\n";
+        html += &crate::report::claims_table(&claims);
         let mut figures = vec![
             ("render_cost.svg", "Expected render cost against the number of view cells for every method (fig. 3.8)."),
             ("render_cost_ratio.svg", "The same relative to AV-M: above 1 is worse than AV-M (fig. 3.8 right)."),

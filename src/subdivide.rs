@@ -164,9 +164,8 @@ pub fn run(setup: &SubdivideSetup<'_>, progress: &dyn Fn(&str)) -> Result<Subdiv
     progress("sampling");
     let t = Instant::now();
     let rays = SceneRays::new(&setup.scene.scene, 0);
-    let vs = setup.view_space;
-    let segments = rays.samples(setup.distribution, &vs, 0, setup.samples);
-    let eval = rays.samples(setup.distribution, &vs, setup.samples, setup.eval_samples);
+    let (segments, eval) =
+        crate::viewcells::sample(&rays, setup.distribution, &setup.view_space, setup.samples, setup.eval_samples);
     let tris = Triangles::of_rays(&rays);
     let sampling_s = t.elapsed().as_secs_f64();
     let mut methods = vec![];

@@ -14,7 +14,7 @@ use vislab_culling::pvs::avs::{self, AvsParams};
 use vislab_culling::pvs::bsp::{ObjectInfo, ViewCells};
 use vislab_culling::pvs::kd::{self, KdParams, Order};
 use vislab_culling::pvs::render_cost::RenderCostModel;
-use vislab_culling::pvs::sampling::{Distribution, SceneRays};
+use vislab_culling::pvs::sampling::{Distribution, SceneRays, Segment};
 use vislab_raster::Aabb;
 
 /// The construction methods, by their names in the thesis.
@@ -145,9 +145,7 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
     let t = Instant::now();
     let rays = SceneRays::new(&setup.scene.scene, 0);
     let vs = setup.view_space;
-    let segments = rays.samples(setup.distribution, &vs, 0, setup.samples);
-    // Evaluation samples continue the sequence: none is a construction sample.
-    let eval = rays.samples(setup.distribution, &vs, setup.samples, setup.eval_samples);
+    let (segments, eval) = sample(&rays, setup.distribution, &vs, setup.samples, setup.eval_samples);
     let sampling_s = t.elapsed().as_secs_f64();
     let objects = objects(setup.scene);
     let model = &setup.model;
@@ -581,4 +579,16 @@ pub fn cost_cut(
         }
     }
     (width, height, pixels)
+}
+
+/// `samples` construction segments and `eval_samples` evaluation segments; the evaluation
+/// samples continue the sequence, so none is a construction sample.
+pub fn sample(
+    rays: &SceneRays,
+    distribution: Distribution,
+    view_space: &Aabb,
+    samples: u32,
+    eval_samples: u32,
+) -> (Vec<Segment>, Vec<Segment>) {
+    (rays.samples(distribution, view_space, 0, samples), rays.samples(distribution, view_space, samples, eval_samples))
 }

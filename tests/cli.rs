@@ -275,33 +275,7 @@ fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     assert!(cost("avm") < cost("kd-casm") && cost("avm") < cost("kd-lasm"), "{v}");
     // The cells drive PVS rendering in the culling experiment.
     let cull_dir = temp("viewcells-cull");
-    let cells = dir.join("viewcells.txt");
-    let out = vislab(
-        &[
-            "cull",
-            "--scene",
-            "office",
-            "--scale",
-            "tiny",
-            "--path",
-            "orbit",
-            "--frames",
-            "6",
-            "--width",
-            "96",
-            "--height",
-            "72",
-            "--algorithms",
-            "vfc",
-            "--pvs",
-            cells.to_str().unwrap(),
-            "--out",
-            cull_dir.to_str().unwrap(),
-            "--force",
-        ],
-        None,
-    );
-    assert!(out.status.success(), "{}", stderr(&out));
+    cull_office_with_pvs(&dir.join("viewcells.txt"), "6", &cull_dir);
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(cull_dir.join("summary.json")).unwrap()).unwrap();
     let (pvs, vfc) = (&s["algorithms"]["pvs"], &s["algorithms"]["vfc"]);
     assert!(pvs["triangles_per_frame"].as_f64().unwrap() <= vfc["triangles_per_frame"].as_f64().unwrap(), "{s}");
@@ -456,9 +430,12 @@ fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread
     }
     assert_eq!(one["methods"]["seq-1k"]["objects"], 1000);
     // INT's cells drive PVS rendering in the culling experiment.
-    let cull_dir = temp("subdivide-cull");
-    let cells = dir.join("viewcells_int.txt");
-    let out = vislab(
+    cull_office_with_pvs(&dir.join("viewcells_int.txt"), "4", &temp("subdivide-cull"));
+}
+
+/// Runs VFC and the view cell file's algorithms on the tiny office's orbit into `out`.
+fn cull_office_with_pvs(cells: &std::path::Path, frames: &str, out: &std::path::Path) {
+    let o = vislab(
         &[
             "cull",
             "--scene",
@@ -468,7 +445,7 @@ fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread
             "--path",
             "orbit",
             "--frames",
-            "4",
+            frames,
             "--width",
             "96",
             "--height",
@@ -478,10 +455,10 @@ fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread
             "--pvs",
             cells.to_str().unwrap(),
             "--out",
-            cull_dir.to_str().unwrap(),
+            out.to_str().unwrap(),
             "--force",
         ],
         None,
     );
-    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(o.status.success(), "{}", stderr(&o));
 }

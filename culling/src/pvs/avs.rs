@@ -13,11 +13,11 @@
 use super::bsp::make_cell;
 use super::bsp::{clip, halves, object_cost, BspNode, Cell, ObjectInfo, ViewCells};
 use super::memory::MemoryLimit;
+use super::ranked::Ranked;
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
 use glam::Vec3;
 use rayon::prelude::*;
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use vislab_raster::Aabb;
 
@@ -59,31 +59,8 @@ struct Split {
     reduction: f64,
 }
 
-/// A queue entry: a leaf and its best split, ordered by priority.
-#[derive(Clone, Copy, Debug)]
-struct Entry {
-    priority: f64,
-    node: usize,
-    split: Split,
-}
-
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Ties go to the older node, so the order is deterministic.
-        self.priority.total_cmp(&other.priority).then(other.node.cmp(&self.node))
-    }
-}
+/// A queue entry: a leaf and its best split.
+type Entry = Ranked<Split>;
 
 /// Builds the AV-S subdivision of `view_space` from `segments`.
 pub fn subdivide(
@@ -106,7 +83,7 @@ pub fn subdivide(
         params.memory_limit.is_none_or(|m| m.model.bytes(leaves as u64, m.objects, entries) < m.budget)
     };
     while leaves < params.max_cells && within(leaves, entries) {
-        let Some(Entry { node, split, .. }) = queue.pop() else { break };
+        let Some(Ranked { node, item: split, .. }) = queue.pop() else { break };
         let before = weighted(&cells, node);
         entries -= pvs_len(&cells, node);
         let children = cells.split(node, split.axis, split.position, segments, objects, model);
@@ -126,7 +103,7 @@ pub fn subdivide(
         for (node, split) in [(a.0, sa), (b.0, sb)] {
             if let (Some(split), Some(l)) = (split, cells.leaf(node)) {
                 let priority = split.reduction + params.absolute_weight * volume(&l.bounds) * l.cost;
-                queue.push(Entry { priority, node, split });
+                queue.push(Ranked { priority, node, item: split });
             }
         }
     }
@@ -146,7 +123,7 @@ fn push(
     let BspNode::Leaf(cell) = &nodes[node] else { return };
     if let Some(split) = best_split(cell, segments, objects, model, params) {
         let priority = split.reduction + params.absolute_weight * volume(&cell.bounds) * cell.cost;
-        queue.push(Entry { priority, node, split });
+        queue.push(Ranked { priority, node, item: split });
     }
 }
 

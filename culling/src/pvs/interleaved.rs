@@ -20,11 +20,11 @@ use super::int_candidates::{best_of, object_axis, view_axis, Candidate, ObjectIn
 use super::memory::MemoryModel;
 use super::object_space::{ObjectTree, Triangles};
 use super::partition_eval::{dense_ids, Partition};
+use super::ranked::Ranked;
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
 use super::view_space::ViewTree;
 use rayon::prelude::*;
-use std::cmp::Ordering;
 use std::collections::{BTreeSet, BinaryHeap};
 use vislab_raster::Aabb;
 
@@ -114,31 +114,8 @@ struct ObjectState {
     cost: f64,
 }
 
-/// A queued candidate of leaf `node`, valid while `version` is the leaf's.
-#[derive(Clone, Copy, Debug)]
-struct Entry {
-    priority: f64,
-    node: usize,
-    version: u32,
-    candidate: Candidate,
-}
-
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.priority.total_cmp(&other.priority).then(other.node.cmp(&self.node))
-    }
-}
+/// A queued candidate of a leaf, valid while its version is the leaf's.
+type Entry = Ranked<(u32, Candidate)>;
 
 /// The interleaved subdivision in progress.
 pub struct Interleaved<'a> {
@@ -332,7 +309,7 @@ impl<'a> Interleaved<'a> {
             let version = &mut self.versions[d as usize][n];
             *version += 1;
             if let Some(candidate) = c {
-                let entry = Entry { priority: candidate.priority(), node: n, version: *version, candidate };
+                let entry = Ranked { priority: candidate.priority(), node: n, item: (*version, candidate) };
                 self.queues[d as usize].push(entry);
             }
         }
@@ -484,7 +461,7 @@ impl<'a> Interleaved<'a> {
                 Domain::View => self.view.is_leaf(e.node),
                 Domain::Object => self.objects.is_leaf(e.node),
             };
-            if leaf && self.versions[i][e.node] == e.version {
+            if leaf && self.versions[i][e.node] == e.item.0 {
                 return Some(e);
             }
             self.queues[i].pop();
@@ -537,10 +514,10 @@ impl<'a> Interleaved<'a> {
             self.queues[domain as usize].pop();
             let done = match domain {
                 Domain::View => {
-                    self.split_view(e.node, &e.candidate);
+                    self.split_view(e.node, &e.item.1);
                     true
                 }
-                Domain::Object => self.split_object(e.node, &e.candidate),
+                Domain::Object => self.split_object(e.node, &e.item.1),
             };
             if !done {
                 continue;

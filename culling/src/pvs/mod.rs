@@ -28,6 +28,7 @@ pub mod kd;
 pub mod memory;
 pub mod object_space;
 pub mod partition_eval;
+pub mod ranked;
 pub mod render_cost;
 pub mod restricted;
 pub mod sampling;
