@@ -44,20 +44,12 @@ pub fn cull_wgpu(
     adapter: Option<String>,
 ) -> Result<Value> {
     let bar = progress(0, "culling on wgpu");
-    let backend = Backend::Wgpu { adapter };
-    let (real, _) = run_on(setup, specs, None, &bar, &backend)?;
+    let (real, _) = run_on(setup, specs, None, &bar, &Backend::Wgpu { adapter: adapter.clone() })?;
     bar.finish_and_clear();
-    let name = vislab_raster::device::gpu::GpuDevice::new(
-        &setup.scene.scene,
-        1,
-        1,
-        match &backend {
-            Backend::Wgpu { adapter } => adapter.as_deref(),
-            Backend::Sim => None,
-        },
-    )
-    .map(|d| d.adapter)
-    .unwrap_or_default();
+    // The adapter's name, as the run's devices opened it.
+    let name = vislab_raster::device::gpu::GpuDevice::new(&setup.scene.scene, 1, 1, adapter.as_deref())
+        .map(|d| d.adapter)
+        .unwrap_or_default();
     let frames = real.first().map_or(0, |r| r.len());
     let scene = &setup.scene.scene.name;
     out.write_json(

@@ -99,9 +99,9 @@ pub fn default_seq(scene: &LoadedScene) -> [usize; 2] {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
     pub eval: Evaluation,
-    /// c_m and c_r as the construction samples saw them (before correction).
-    pub construction_memory: u64,
-    pub construction_cost: f64,
+    /// INT's c_m and c_r as its construction samples saw them (none for SEQ, whose
+    /// AV-S keeps its own costs).
+    pub construction: Option<(u64, f64)>,
 }
 
 /// One method's result.
@@ -181,7 +181,7 @@ pub fn run(setup: &SubdivideSetup<'_>, progress: &dyn Fn(&str)) -> Result<Subdiv
 
 fn point(setup: &SubdivideSetup<'_>, p: &Partition, eval: &[Segment], memory: u64, cost: f64) -> Point {
     let e = evaluate(p, eval, &setup.view_space, &setup.model, &setup.params.memory);
-    Point { eval: e, construction_memory: memory, construction_cost: cost }
+    Point { eval: e, construction: Some((memory, cost)) }
 }
 
 fn run_int(
@@ -241,7 +241,7 @@ fn run_seq(
         .map(|&n| {
             let p = seq.partition(n);
             let e = evaluate(&p, eval, &setup.view_space, &setup.model, &setup.params.memory);
-            Point { construction_memory: 0, construction_cost: 0.0, eval: e }
+            Point { construction: None, eval: e }
         })
         .collect();
     let chosen = choose(&points, setup.memory_budget);

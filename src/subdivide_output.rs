@@ -45,8 +45,8 @@ pub fn write_outputs(out: &OutDir, setup: &SubdivideSetup<'_>, run: &SubdivideRu
                     p.eval.objects.to_string(),
                     p.eval.memory_bytes.to_string(),
                     format!("{:.4}", p.eval.render_cost),
-                    p.construction_memory.to_string(),
-                    format!("{:.4}", p.construction_cost),
+                    p.construction.map_or(String::new(), |c| c.0.to_string()),
+                    p.construction.map_or(String::new(), |c| format!("{:.4}", c.1)),
                 ]
             })
         })

@@ -28,7 +28,8 @@ use rayon::prelude::*;
 use std::collections::{BTreeSet, BinaryHeap};
 use vislab_raster::Aabb;
 
-/// INT's settings; the defaults are those of 3.5.5.
+/// INT's settings: n_min, n_max and the repair count are 3.5.5.2's; the budget, the
+/// initial subdivisions, the candidate limit and the trust ratio are chosen here.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IntParams {
     /// Stop when c_m reaches this many bytes.
@@ -627,7 +628,6 @@ mod tests {
             let c = cluster + Vec3::new(next(), next(), next()) * 0.5;
             tris.centroid.push(c);
             tris.bounds.push(Aabb { min: c - 0.05, max: c + 0.05 });
-            tris.area.push(0.005);
         }
         let segments = (0..n)
             .map(|_| {

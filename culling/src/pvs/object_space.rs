@@ -14,7 +14,6 @@ use vislab_raster::Aabb;
 pub struct Triangles {
     pub centroid: Vec<Vec3>,
     pub bounds: Vec<Aabb>,
-    pub area: Vec<f32>,
 }
 
 impl Triangles {
@@ -25,7 +24,6 @@ impl Triangles {
             let [a, b, c] = rays.triangle(i);
             t.centroid.push((a + b + c) / 3.0);
             t.bounds.push(Aabb::from_points(&[a, b, c]));
-            t.area.push(0.5 * (b - a).cross(c - a).length());
         }
         t
     }
@@ -45,7 +43,6 @@ pub struct ObjectNode {
     pub bounds: Aabb,
     pub first: u32,
     pub count: u32,
-    pub area: f32,
     pub children: Option<[usize; 2]>,
 }
 
@@ -94,8 +91,7 @@ impl ObjectTree {
     fn node(&self, tris: &Triangles, first: u32, count: u32) -> ObjectNode {
         let range = &self.order[first as usize..(first + count) as usize];
         let bounds = range.iter().fold(Aabb::EMPTY, |b, &t| b.union(&tris.bounds[t as usize]));
-        let area = range.iter().map(|&t| tris.area[t as usize]).sum();
-        ObjectNode { bounds, first, count, area, children: None }
+        ObjectNode { bounds, first, count, children: None }
     }
 
     /// The triangles of node `n`.
@@ -196,7 +192,6 @@ mod tests {
             let c = Vec3::new(i as f32, 0.0, 0.0);
             t.centroid.push(c);
             t.bounds.push(Aabb { min: c - 0.1, max: c + 0.1 });
-            t.area.push(0.01);
         }
         t
     }
