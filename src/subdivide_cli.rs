@@ -124,6 +124,13 @@ pub fn run(a: &SubdivideArgs) -> Result<()> {
     crate::say!("sampling {:.2} s ({} + {} samples)", run.sampling_s, a.samples, a.eval_samples);
     for m in &run.methods {
         let r = m.result();
+        if r.eval.memory_bytes > budget {
+            crate::say!(
+                "note: {} needs {} bytes in its first state already, over the budget of {budget}",
+                m.method.name(),
+                r.eval.memory_bytes
+            );
+        }
         crate::say!(
             "{:>9}: {:>6} view cells {:>7} objects  memory {:>10} bytes  render cost {:10.2} µs  build {:7.2} s",
             m.method.name(),
