@@ -10,7 +10,8 @@
 //! - queries: frames of small-box queries waited for one by one; the latency is the time
 //!   from issuing a query until its result is available;
 //! - state changes: draws alternating with queries against both run alone;
-//! - polls, traversal nodes and render-queue sorting: CPU loops on this machine.
+//! - polls, traversal nodes and render-queue sorting: CPU loops on this machine;
+//! - the frame constant: an empty frame.
 
 use crate::error::{Error, Result};
 use glam::Vec3;
@@ -218,6 +219,7 @@ pub fn calibrate(adapter: Option<&str>) -> Result<Calibration> {
                 readback_latency_us,
                 m("from issuing a small-box query until a poll returns its result"),
             ),
+            ("frame_us", empty * 1e3, m("an empty frame: its clear pass, submission and synchronisation")),
         ],
     })
 }

@@ -44,6 +44,7 @@ fn profile() -> CostProfile {
         gpu_query_fragment_ns: 0.5,
         gpu_state_change_us: 6.0,
         readback_latency_us: 10.0,
+        frame_us: 0.0,
     }
 }
 
@@ -214,4 +215,21 @@ fn frames_chain_and_statistics_do_not_depend_on_threads() {
     assert_eq!((a.clone(), end), run(2));
     let total: f64 = a.iter().map(|f| f.frame_ms).sum();
     assert!((total * 1e3 - end).abs() < 1e-9, "each frame starts where the last ended");
+}
+
+#[test]
+fn the_frame_constant_is_paid_once_at_the_end_of_the_frame() {
+    let s = scene();
+    let mut p = CostProfile::zero("t");
+    (p.cpu_draw_us, p.gpu_draw_us) = (1.0, 3.0);
+    let frame = |frame_us: f64| {
+        let mut d = SimDevice::new(&s, CostProfile { frame_us, ..p.clone() }, 64, 64, Channels::default());
+        d.begin_frame(&camera(), 0);
+        d.draw(2);
+        d.end_frame()
+    };
+    let (without, with) = (frame(0.0), frame(250.0));
+    assert!(close(with.frame_ms - without.frame_ms, 0.25), "{without:?} {with:?}");
+    assert!(close(with.cpu_busy_ms - without.cpu_busy_ms, 0.25));
+    assert!(close(with.gpu_busy_ms, without.gpu_busy_ms), "the GPU does not pay it");
 }

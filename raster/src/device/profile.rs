@@ -38,6 +38,9 @@ pub struct CostProfile {
     pub gpu_state_change_us: f64,
     /// Time from a query's completion on the GPU until the CPU can read its result.
     pub readback_latency_us: f64,
+    /// CPU: fixed cost of a frame, paid when it ends (final submission and
+    /// synchronisation).
+    pub frame_us: f64,
 }
 
 /// A malformed profile: the file, the line, the field and what is wrong.
@@ -60,7 +63,7 @@ impl fmt::Display for ProfileError {
 impl std::error::Error for ProfileError {}
 
 /// The numeric fields, in file order.
-const FIELDS: [&str; 14] = [
+const FIELDS: [&str; 15] = [
     "cpu_draw_us",
     "cpu_query_us",
     "cpu_state_change_us",
@@ -75,6 +78,7 @@ const FIELDS: [&str; 14] = [
     "gpu_query_fragment_ns",
     "gpu_state_change_us",
     "readback_latency_us",
+    "frame_us",
 ];
 
 impl CostProfile {
@@ -94,6 +98,7 @@ impl CostProfile {
             "gpu_query_fragment_ns" => &mut self.gpu_query_fragment_ns,
             "gpu_state_change_us" => &mut self.gpu_state_change_us,
             "readback_latency_us" => &mut self.readback_latency_us,
+            "frame_us" => &mut self.frame_us,
             _ => return None,
         })
     }
@@ -116,6 +121,7 @@ impl CostProfile {
             gpu_query_fragment_ns: 0.0,
             gpu_state_change_us: 0.0,
             readback_latency_us: 0.0,
+            frame_us: 0.0,
         }
     }
 

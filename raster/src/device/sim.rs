@@ -325,6 +325,11 @@ impl Device for SimDevice<'_> {
     fn end_frame(&mut self) -> FrameStats {
         self.settle();
         let end = self.cpu.max(self.gpu);
+        if self.profile.frame_us > 0.0 {
+            self.cpu = end;
+            self.cpu_event("frame", String::new, self.profile.frame_us);
+        }
+        let end = end + self.profile.frame_us;
         let mut s = self.stats;
         s.frame_ms = (end - self.frame_start) * 1e-3;
         s.gpu_idle_ms = (s.frame_ms - s.gpu_busy_ms).max(0.0);
