@@ -246,13 +246,7 @@ mod tests {
 
     /// Pseudo-random segments between objects scattered in a 10 m cube.
     fn instance(n: usize) -> (Aabb, Vec<Segment>, Vec<ObjectInfo>) {
-        let mut h = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::pvs::uniform(0x9e37_79b9_7f4a_7c15u64);
         let objects: Vec<ObjectInfo> = (0..12)
             .map(|k| {
                 let c = Vec3::new(next(), next(), next()) * 10.0;

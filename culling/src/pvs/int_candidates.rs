@@ -328,13 +328,7 @@ mod tests {
     #[test]
     fn the_object_sweep_finds_the_brute_force_best_cut() {
         let m = RenderCostModel { a: 4.0, b: 0.5, c: 0.001, width: 640, height: 480, fov_y: 1.0 };
-        let mut h = 0x9e37_79b9u64;
-        let mut next = move || {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::pvs::uniform(0x9e37_79b9u64);
         let cells = 9;
         let p: Vec<f64> = (0..cells).map(|_| 0.05 + next() as f64 * 0.1).collect();
         let q: Vec<f64> = (0..cells).map(|_| next() as f64 * 30.0).collect();
@@ -386,13 +380,7 @@ mod tests {
 
     #[test]
     fn the_view_sweep_finds_the_brute_force_best_plane() {
-        let mut h = 0x51_7cc1_b727_220au64;
-        let mut next = move || {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::pvs::uniform(0x51_7cc1_b727_220au64);
         let bounds = Aabb { min: Vec3::ZERO, max: Vec3::splat(10.0) };
         let costs: Vec<f64> = (0..8).map(|k| 4.0 + k as f64).collect();
         let segments: Vec<(Vec3, Vec3, [Option<u32>; 2])> = (0..30)

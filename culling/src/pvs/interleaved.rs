@@ -615,13 +615,7 @@ mod tests {
     /// 600 small triangles in 12 clusters in a 10 m cube and segments between random
     /// points that end on random triangles of one or two clusters.
     fn instance(n: usize) -> (Aabb, Vec<Segment>, Triangles) {
-        let mut h = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::pvs::uniform(0x2545_f491_4f6c_dd1du64);
         let mut tris = Triangles::default();
         for k in 0..600 {
             let cluster = Vec3::new((k % 12) as f32 * 0.8 + 0.5, 2.0 + (k % 3) as f32, 5.0);

@@ -34,3 +34,16 @@ pub mod restricted;
 pub mod sampling;
 pub mod seq;
 pub mod view_space;
+
+/// The unit tests' pseudo-random numbers in [0, 1): a seeded xorshift, so each test's
+/// synthetic instance is the same on every run.
+#[cfg(test)]
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f32 {
+    let mut h = seed;
+    move || {
+        h ^= h << 13;
+        h ^= h >> 7;
+        h ^= h << 17;
+        (h >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
