@@ -6,6 +6,7 @@
 //! - [`clip`]: homogeneous clipping against near, far and a guard band;
 //! - [`setup`]: fixed-point triangle setup (8 sub-pixel bits, top-left rule);
 //! - [`span`]: the branch-free row kernels (AVX2 build and scalar twin);
+//! - [`block`]: eight-pixel group kernels for small triangles (AVX2 and scalar twin);
 //! - [`rasterizer`]: binning into tiles, parallel in-order tile execution, hierarchical
 //!   z, depth / id / G-buffer draws and exact occlusion-query counts;
 //! - [`images`]: PNG and EXR output;
@@ -13,6 +14,7 @@
 //!   clocks, query latency, state-change costs).
 
 pub mod aabb;
+pub mod block;
 pub mod camera;
 pub mod clip;
 pub mod device;

@@ -14,6 +14,7 @@
 //! stale bound is still conservative).
 
 use crate::aabb::Aabb;
+use crate::block::{count_block, cover_block, depth_block, Block, GROUP};
 use crate::clip::{clip_triangle, guard, ClipVertex};
 use crate::setup::{setup, AttrPlanes, Rejected, ScreenTri};
 use crate::span::{count_span, depth_span, Span};
@@ -26,7 +27,7 @@ pub const TILE: u32 = 64;
 /// Object id of pixels no draw has covered.
 pub const NO_OBJECT: u32 = u32::MAX;
 const QUERY_BIT: u32 = 1 << 31;
-/// Draws into a tile between refreshes of its depth bound.
+/// Triangles drawn into a tile between refreshes of its depth bound (when any wrote).
 const HIZ_REFRESH: u32 = 32;
 
 /// Which buffers a frame keeps besides depth.
@@ -120,8 +121,14 @@ struct Tile {
     w: i32,
     h: i32,
     depth: Vec<f32>,
+    /// The farthest depth in the tile (an upper bound while draws are pending).
     z_max: f32,
+    /// The nearest depth, exact right after a refresh (read only then, by queries).
+    z_min: f32,
     writes_since_refresh: u32,
+    /// Triangles drawn since the bound was refreshed: counting these rather than the
+    /// writes keeps the bound fresh once the tile is covered and writes become rare.
+    draws_since_refresh: u32,
     ids: Vec<u32>,
     linear_depth: Vec<f32>,
     normal: Vec<Vec3>,
@@ -197,7 +204,9 @@ impl Rasterizer {
                     h: h as i32,
                     depth: vec![1.0; n],
                     z_max: 1.0,
+                    z_min: 1.0,
                     writes_since_refresh: 0,
+                    draws_since_refresh: 0,
                     ids: vec![NO_OBJECT; sized(channels.ids || full)],
                     linear_depth: vec![f32::INFINITY; sized(full)],
                     normal: vec![Vec3::ZERO; sized(full)],
@@ -267,7 +276,9 @@ impl Rasterizer {
         self.tiles.par_iter_mut().for_each(|t| {
             t.depth.fill(1.0);
             t.z_max = 1.0;
+            t.z_min = 1.0;
             t.writes_since_refresh = 0;
+            t.draws_since_refresh = 0;
             t.ids.fill(NO_OBJECT);
             t.linear_depth.fill(f32::INFINITY);
             t.normal.fill(Vec3::ZERO);
@@ -474,7 +485,7 @@ impl Rasterizer {
             for tx in x0 / TILE..=x1 / TILE {
                 let t = &mut self.tiles[(ty * self.tiles_x + tx) as usize];
                 if !t.queued {
-                    t.refresh_z_max();
+                    t.refresh_bounds();
                 }
                 if z_min < t.z_max {
                     return false;
@@ -810,6 +821,22 @@ fn tiles_of(t: &ScreenTri, tiles_x: u32) -> impl Iterator<Item = usize> {
     (ty0..=ty1).flat_map(move |ty| (tx0..=tx1).map(move |tx| (ty * tiles_x + tx) as usize))
 }
 
+/// The nearest and farthest depth of a tile, in eight lanes so the compiler vectorises
+/// it (depths are never NaN).
+fn depth_range(depth: &[f32]) -> (f32, f32) {
+    let (mut lo, mut hi) = ([f32::INFINITY; 8], [0f32; 8]);
+    let chunks = depth.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
+            hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
+        }
+    }
+    let near = lo.iter().chain(rest).copied().fold(f32::INFINITY, f32::min);
+    (near, hi.iter().chain(rest).copied().fold(0.0, f32::max))
+}
+
 /// Box faces as corner quads (bit 0 = x, bit 1 = y, bit 2 = z), counter-clockwise from
 /// outside, so back-face culling leaves the faces toward the eye.
 const BOX_QUADS: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
@@ -825,7 +852,7 @@ impl Tile {
                 if q.result.is_some() {
                     continue;
                 }
-                self.refresh_z_max();
+                self.refresh_bounds();
                 if q.z_min >= self.z_max {
                     self.stats.hiz_rejects += 1;
                     self.query_counts.push((item & !QUERY_BIT, Counts::default()));
@@ -844,25 +871,30 @@ impl Tile {
                 self.query_counts.push((item & !QUERY_BIT, n));
             } else {
                 let Some(t) = next_tri.next() else { break };
-                if self.writes_since_refresh >= HIZ_REFRESH {
-                    self.refresh_z_max();
+                if self.draws_since_refresh >= HIZ_REFRESH {
+                    self.refresh_bounds();
                 }
                 if t.z_min >= self.z_max {
                     self.stats.hiz_rejects += 1;
                     continue;
                 }
+                self.draws_since_refresh += 1;
                 self.draw(t, shading, item, ids, gbuffer);
             }
         }
         self.bin = bin;
         self.bin_tris = bin_tris;
+        // The bound is part of drawing (as a GPU keeps its hierarchical z), done here
+        // while the tile is in cache and in parallel, not by the next query.
+        self.refresh_bounds();
     }
 
-    fn refresh_z_max(&mut self) {
+    fn refresh_bounds(&mut self) {
         if self.writes_since_refresh > 0 {
-            self.z_max = self.depth.iter().copied().fold(0.0, f32::max);
+            (self.z_min, self.z_max) = depth_range(&self.depth);
             self.writes_since_refresh = 0;
         }
+        self.draws_since_refresh = 0;
     }
 
     /// The pixel span of `t` inside this tile: `[x0, y0, x1, y1)` in screen pixels.
@@ -874,12 +906,46 @@ impl Tile {
         (x0 < x1 && y0 < y1).then_some([x0, y0, x1, y1])
     }
 
+    /// A small triangle's part of this tile as groups aligned to the tile, and the
+    /// buffer index of its first pixel; `None` for large triangles and for tiles whose
+    /// width is no multiple of a group (at the right screen edge), which take the spans.
+    fn block(&self, t: &ScreenTri, [x0, y0, x1, y1]: [i32; 4]) -> Option<(Block, usize)> {
+        let g = GROUP as i32;
+        if !t.small || self.w % g != 0 {
+            return None;
+        }
+        let (gx0, gx1) = ((x0 - self.x0) / g * g, (x1 - self.x0 + g - 1) / g * g);
+        let px = self.x0 + gx0;
+        let b = Block {
+            // In range of i32 for small triangles (see `block`).
+            edges: t.edges.map(|e| e.at(px, y0) as i32),
+            dx: t.edges.map(|e| e.step_x() as i32),
+            dy: t.edges.map(|e| e.step_y() as i32),
+            z: t.z,
+            px,
+            py: y0,
+            groups: ((gx1 - gx0) / g) as usize,
+            rows: (y1 - y0) as usize,
+        };
+        Some((b, ((y0 - self.y0) * self.w + gx0) as usize))
+    }
+
     fn draw(&mut self, t: &ScreenTri, shading: &[Shading], item: u32, ids: bool, gbuffer: bool) {
         let Some([x0, y0, x1, y1]) = self.span(t) else {
             return;
         };
         if gbuffer {
             return self.draw_gbuffer(t, &shading[item as usize], [x0, y0, x1, y1]);
+        }
+        if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
+            let stride = self.w as usize;
+            let depth = &mut self.depth[start..];
+            let c = if ids {
+                depth_block(&b, depth, stride, Some((&mut self.ids[start..], t.object)))
+            } else {
+                depth_block(&b, depth, stride, None)
+            };
+            return self.record(t.draw, c.covered as u64, c.passed as u64);
         }
         let (mut covered, mut passed) = (0, 0);
         for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
@@ -952,6 +1018,20 @@ impl Tile {
     /// stops after the first row that has a passing one.
     fn count(&self, t: &ScreenTri, any: bool) -> Counts {
         let Some([x0, y0, x1, y1]) = self.span(t) else { return Counts::default() };
+        if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
+            // The plane's largest value over the rectangle is at one of its corners; in
+            // front of the tile's nearest depth, every covered sample passes.
+            let far = [(x0, y0), (x1 - 1, y0), (x0, y1 - 1), (x1 - 1, y1 - 1)]
+                .map(|(x, y)| t.z.at(x, y))
+                .into_iter()
+                .fold(f64::NEG_INFINITY, f64::max);
+            let c = if (far as f32) < self.z_min {
+                cover_block(&b, any)
+            } else {
+                count_block(&b, &self.depth[start..], self.w as usize, any)
+            };
+            return Counts { covered: c.covered as u64, passed: c.passed as u64 };
+        }
         let mut n = Counts::default();
         for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
             let row = ((py - self.y0) * self.w + (xa - self.x0)) as usize;

@@ -64,6 +64,12 @@ impl Edge {
     pub fn step_x(&self) -> i64 {
         self.a * ONE
     }
+
+    /// The change per pixel step in y.
+    #[inline(always)]
+    pub fn step_y(&self) -> i64 {
+        self.b * ONE
+    }
 }
 
 /// A triangle ready for rasterization.
@@ -79,6 +85,9 @@ pub struct ScreenTri {
     pub object: u32,
     /// The draw call it came from, for per-draw counters.
     pub draw: u32,
+    /// Whether the unclipped bounding box is small enough for the block kernels' i32
+    /// edge values to be exact ([`crate::block::is_small`]).
+    pub small: bool,
 }
 
 /// Perspective-correct attribute planes of a triangle, for G-buffers: `1/w` and the
@@ -157,11 +166,20 @@ pub fn setup(
     if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
         return Err(Rejected::Offscreen);
     }
+    let extent = |v: [i64; 3]| v[0].max(v[1]).max(v[2]) - v[0].min(v[1]).min(v[2]);
+    let small = crate::block::is_small(extent(x), extent(y), SUBPIXEL_BITS);
     let px = fx.map(|v| v as f64 / ONE as f64);
     let py = fy.map(|v| v as f64 / ONE as f64);
     let z_plane = Plane::through(px, py, z);
-    let tri =
-        ScreenTri { edges, bbox, z: z_plane, z_min: z[0].min(z[1]).min(z[2]) as f32, object: u32::MAX, draw: u32::MAX };
+    let tri = ScreenTri {
+        edges,
+        bbox,
+        z: z_plane,
+        z_min: z[0].min(z[1]).min(z[2]) as f32,
+        object: u32::MAX,
+        draw: u32::MAX,
+        small,
+    };
     let planes = if attrs {
         let inv_w = [0, 1, 2].map(|i| 1.0 / v[i].pos.w as f64);
         AttrPlanes {

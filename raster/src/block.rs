@@ -1,0 +1,362 @@
+//! The inner loop for small triangles: the part of the triangle's bounding box inside a
+//! tile, walked in groups of eight pixels aligned to the tile, with edge functions in
+//! 32-bit lanes, so a group costs a handful of vector instructions and a row only a
+//! few additions (no per-row span estimate).
+//!
+//! A triangle is small when its unclipped bounding box of W × H pixels has
+//! `2WH + 8H + W ≤ 32000` ([`is_small`]). Its edge coefficients are then at most `H·2^8`
+//! and `W·2^8`, and at any sample a group reaches (up to 7 pixels beside the box and one
+//! row below it) `|E| ≤ 2^16·(H(W + 8) + W(H + 1)) < 2^31`, so i32 arithmetic is exact.
+//!
+//! Depth is the same f64 expression as [`crate::setup::Plane::at`] (multiply, then add,
+//! rounded to f32), so this path, the span kernels and the scalar twins agree bit for
+//! bit. The AVX2 kernels are chosen at run time; the scalar twins are what tests
+//! compare them against.
+
+use crate::setup::Plane;
+use crate::span::SpanCount;
+
+/// Whether a triangle whose vertices span `dx` × `dy` in fixed point with `subpixel_bits`
+/// is small (see the module documentation for why i32 edge values are then exact).
+pub fn is_small(dx: i64, dy: i64, subpixel_bits: u32) -> bool {
+    // Whole pixels, rounded up and widened by one.
+    let (w, h) = ((dx >> subpixel_bits) + 2, (dy >> subpixel_bits) + 2);
+    w <= 32000 && h <= 32000 && 2 * w * h + 8 * h + w <= 32000
+}
+
+/// Pixels per group.
+pub const GROUP: usize = 8;
+
+/// A small triangle's rectangle of groups inside one tile.
+#[derive(Clone, Copy, Debug)]
+pub struct Block {
+    /// Edge values at the centre of the first pixel of the first group and row.
+    pub edges: [i32; 3],
+    /// Edge steps per pixel in x and per row in y.
+    pub dx: [i32; 3],
+    pub dy: [i32; 3],
+    pub z: Plane,
+    /// Screen position of the first pixel of the first group and row.
+    pub px: i32,
+    pub py: i32,
+    pub groups: usize,
+    pub rows: usize,
+}
+
+#[inline(always)]
+fn depth_body<const IDS: bool>(b: &Block, depth: &mut [f32], stride: usize, ids: &mut [u32], id: u32) -> SpanCount {
+    let mut c = SpanCount::default();
+    let mut row_e = b.edges;
+    for r in 0..b.rows {
+        let z_row = b.z.row(b.py + r as i32);
+        for lane in 0..b.groups * GROUP {
+            let e = std::array::from_fn::<i32, 3, _>(|k| row_e[k] + lane as i32 * b.dx[k]);
+            let inside = (e[0] | e[1] | e[2]) >= 0;
+            let z = (b.z.a * ((b.px + lane as i32) as f64 + 0.5) + z_row) as f32;
+            let i = r * stride + lane;
+            let pass = inside & (z < depth[i]);
+            if pass {
+                depth[i] = z;
+                if IDS {
+                    ids[i] = id;
+                }
+            }
+            c.covered += inside as u32;
+            c.passed += pass as u32;
+        }
+        row_e = std::array::from_fn(|k| row_e[k] + b.dy[k]);
+    }
+    c
+}
+
+/// With `DEPTH` off, every covered sample counts as passing (the caller knows the
+/// block lies in front of everything in its tile).
+#[inline(always)]
+fn count_body<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+    let mut c = SpanCount::default();
+    let mut row_e = b.edges;
+    for r in 0..b.rows {
+        let z_row = b.z.row(b.py + r as i32);
+        for lane in 0..b.groups * GROUP {
+            let e = std::array::from_fn::<i32, 3, _>(|k| row_e[k] + lane as i32 * b.dx[k]);
+            let inside = (e[0] | e[1] | e[2]) >= 0;
+            let z = (b.z.a * ((b.px + lane as i32) as f64 + 0.5) + z_row) as f32;
+            c.covered += inside as u32;
+            c.passed += (inside && (!DEPTH || z < depth[r * stride + lane])) as u32;
+        }
+        if any && c.passed > 0 {
+            break;
+        }
+        row_e = std::array::from_fn(|k| row_e[k] + b.dy[k]);
+    }
+    c
+}
+
+/// The scalar twin of [`depth_block`].
+pub fn depth_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+    match ids {
+        Some((ids, id)) => depth_body::<true>(b, depth, stride, ids, id),
+        None => depth_body::<false>(b, depth, stride, &mut [], 0),
+    }
+}
+
+/// The scalar twin of [`count_block`].
+pub fn count_block_scalar(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+    count_body::<true>(b, depth, stride, any)
+}
+
+/// The scalar twin of [`cover_block`].
+pub fn cover_block_scalar(b: &Block, any: bool) -> SpanCount {
+    count_body::<false>(b, &[], 0, any)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! Eight pixels per step: edge values in i32 lanes (the sign bit of their OR marks
+    //! samples outside), depth in two f64 halves rounded to f32, blended into the depth
+    //! (and id) buffer under the combined mask.
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// The loop state of one block.
+    struct Lanes {
+        row_e: [__m256i; 3],
+        step: [__m256i; 3],
+        dy: [__m256i; 3],
+        x0: [__m256d; 2],
+        slope: __m256d,
+    }
+
+    #[inline(always)]
+    unsafe fn lanes(b: &Block) -> Lanes {
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let x = b.px as f64 + 0.5;
+        Lanes {
+            row_e: std::array::from_fn(|k| {
+                _mm256_add_epi32(_mm256_set1_epi32(b.edges[k]), _mm256_mullo_epi32(lane, _mm256_set1_epi32(b.dx[k])))
+            }),
+            step: std::array::from_fn(|k| _mm256_set1_epi32(8 * b.dx[k])),
+            dy: std::array::from_fn(|k| _mm256_set1_epi32(b.dy[k])),
+            x0: [_mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0), _mm256_setr_pd(x + 4.0, x + 5.0, x + 6.0, x + 7.0)],
+            slope: _mm256_set1_pd(b.z.a),
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn next_row(l: &mut Lanes) {
+        for k in 0..3 {
+            l.row_e[k] = _mm256_add_epi32(l.row_e[k], l.dy[k]);
+        }
+    }
+
+    /// All-ones lanes for samples outside the triangle, and the group's depths.
+    #[inline(always)]
+    unsafe fn group(e: &[__m256i; 3], x: &[__m256d; 2], slope: __m256d, row: __m256d) -> (__m256, __m256) {
+        let outside = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), 31));
+        let lo = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[0]), row));
+        let hi = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[1]), row));
+        (outside, _mm256_set_m128(hi, lo))
+    }
+
+    #[inline(always)]
+    unsafe fn advance(e: &mut [__m256i; 3], x: &mut [__m256d; 2], l: &Lanes) {
+        for (e, &s) in e.iter_mut().zip(&l.step) {
+            *e = _mm256_add_epi32(*e, s);
+        }
+        let eight = _mm256_set1_pd(8.0);
+        *x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2 and POPCNT, and `depth` (and `ids`) must hold
+    /// `(rows − 1)·stride + 8·groups` values.
+    #[target_feature(enable = "avx2,popcnt")]
+    pub unsafe fn depth_block(
+        b: &Block,
+        depth: &mut [f32],
+        stride: usize,
+        ids: Option<(&mut [u32], u32)>,
+    ) -> SpanCount {
+        let mut l = lanes(b);
+        let mut c = SpanCount::default();
+        let (id, ids) = match ids {
+            Some((ids, id)) => (_mm256_castsi256_ps(_mm256_set1_epi32(id as i32)), Some(ids.as_mut_ptr())),
+            None => (_mm256_setzero_ps(), None),
+        };
+        for r in 0..b.rows {
+            let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
+            let (mut e, mut x) = (l.row_e, l.x0);
+            for g in 0..b.groups {
+                let (outside, z) = group(&e, &x, l.slope, row);
+                advance(&mut e, &mut x, &l);
+                let inside = !_mm256_movemask_ps(outside) & 0xff;
+                if inside == 0 {
+                    continue;
+                }
+                c.covered += inside.count_ones();
+                let i = r * stride + GROUP * g;
+                let p = depth.as_mut_ptr().add(i);
+                let old = _mm256_loadu_ps(p);
+                let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+                let n = _mm256_movemask_ps(pass);
+                if n == 0 {
+                    continue;
+                }
+                c.passed += (n as u32).count_ones();
+                _mm256_storeu_ps(p, _mm256_blendv_ps(old, z, pass));
+                if let Some(q) = ids {
+                    let q = q.add(i) as *mut f32;
+                    let was = _mm256_loadu_ps(q);
+                    _mm256_storeu_ps(q, _mm256_blendv_ps(was, id, pass));
+                }
+            }
+            next_row(&mut l);
+        }
+        c
+    }
+
+    /// # Safety
+    /// As for [`depth_block`].
+    #[target_feature(enable = "avx2,popcnt")]
+    pub unsafe fn count_block(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+        count::<true>(b, depth, stride, any)
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2 and POPCNT.
+    #[target_feature(enable = "avx2,popcnt")]
+    pub unsafe fn cover_block(b: &Block, any: bool) -> SpanCount {
+        count::<false>(b, &[], 0, any)
+    }
+
+    #[inline(always)]
+    unsafe fn count<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+        let mut l = lanes(b);
+        let mut c = SpanCount::default();
+        for r in 0..b.rows {
+            let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
+            let (mut e, mut x) = (l.row_e, l.x0);
+            for g in 0..b.groups {
+                let (outside, z) = group(&e, &x, l.slope, row);
+                advance(&mut e, &mut x, &l);
+                c.covered += (!_mm256_movemask_ps(outside) & 0xff).count_ones();
+                if !DEPTH {
+                    continue;
+                }
+                let old = _mm256_loadu_ps(depth.as_ptr().add(r * stride + GROUP * g));
+                let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+                c.passed += (_mm256_movemask_ps(pass) as u32).count_ones();
+            }
+            if !DEPTH {
+                c.passed = c.covered;
+            }
+            if any && c.passed > 0 {
+                break;
+            }
+            next_row(&mut l);
+        }
+        c
+    }
+}
+
+/// The buffer length a block needs.
+fn reach(b: &Block, stride: usize) -> usize {
+    if b.rows == 0 || b.groups == 0 {
+        0
+    } else {
+        (b.rows - 1) * stride + GROUP * b.groups
+    }
+}
+
+/// Depth-tests and writes the block over `depth` (rows `stride` apart, starting at the
+/// block's first pixel), and over `ids` with `id` when given.
+///
+/// # Panics
+/// If a buffer is shorter than the block reaches (a caller bug, not user data).
+#[inline]
+pub fn depth_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+    let n = reach(b, stride);
+    assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+        // SAFETY: AVX2 and POPCNT are present, checked just above; the lengths were checked above.
+        return unsafe { avx2::depth_block(b, depth, stride, ids) };
+    }
+    depth_block_scalar(b, depth, stride, ids)
+}
+
+/// Counts the block's covered samples and those passing the depth test; with `any`,
+/// stops after the first row with a passing sample.
+///
+/// # Panics
+/// If `depth` is shorter than the block reaches (a caller bug, not user data).
+#[inline]
+pub fn count_block(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+    assert!(depth.len() >= reach(b, stride), "block beyond its buffer");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+        // SAFETY: AVX2 and POPCNT are present, checked just above; the length was checked above.
+        return unsafe { avx2::count_block(b, depth, stride, any) };
+    }
+    count_block_scalar(b, depth, stride, any)
+}
+
+/// Counts the block's covered samples, every one as passing: for a block the caller
+/// knows lies in front of every depth it covers. With `any`, as [`count_block`].
+#[inline]
+pub fn cover_block(b: &Block, any: bool) -> SpanCount {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+        // SAFETY: AVX2 and POPCNT are present, checked just above; no buffer is read.
+        return unsafe { avx2::cover_block(b, any) };
+    }
+    cover_block_scalar(b, any)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vector_kernels_match_their_scalar_twins() {
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as i32
+        };
+        for case in 0..500 {
+            let (groups, rows) = ((next() % 4 + 1) as usize, (next() % 9) as usize);
+            let stride = GROUP * groups + (next() % 3 * 8) as usize;
+            let b = Block {
+                edges: [next() % 20000 - 10000, next() % 20000 - 10000, next() % 20000 - 10000],
+                dx: [next() % 2000 - 1000, next() % 2000 - 1000, next() % 2000 - 1000],
+                dy: [next() % 2000 - 1000, next() % 2000 - 1000, next() % 2000 - 1000],
+                z: Plane { a: (next() % 1000 - 500) as f64 * 1e-5, b: 1e-4, c: (next() % 1000) as f64 * 1e-3 },
+                px: next() % 500,
+                py: next() % 500,
+                groups,
+                rows,
+            };
+            let base: Vec<f32> = (0..reach(&b, stride)).map(|_| (next() % 1000) as f32 * 1e-3).collect();
+            let (mut a, mut s) = (base.clone(), base.clone());
+            let (mut ia, mut is) = (vec![7u32; base.len()], vec![7u32; base.len()]);
+            let ra = depth_block(&b, &mut a, stride, Some((&mut ia, 3)));
+            let rs = depth_block_scalar(&b, &mut s, stride, Some((&mut is, 3)));
+            assert_eq!((ra, &a, &ia), (rs, &s, &is), "case {case}");
+            for any in [false, true] {
+                assert_eq!(
+                    count_block(&b, &base, stride, any),
+                    count_block_scalar(&b, &base, stride, any),
+                    "case {case}"
+                );
+            }
+            assert_eq!(count_block(&b, &base, stride, false), ra, "case {case}");
+            let far = vec![f32::INFINITY; base.len()];
+            for any in [false, true] {
+                let cover = cover_block(&b, any);
+                assert_eq!(cover, cover_block_scalar(&b, any), "case {case}");
+                assert_eq!(cover, count_block_scalar(&b, &far, stride, any), "case {case}");
+            }
+        }
+    }
+}
