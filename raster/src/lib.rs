@@ -7,6 +7,7 @@
 //! - [`setup`]: fixed-point triangle setup (8 sub-pixel bits, top-left rule);
 //! - [`span`]: the branch-free row kernels (AVX2 build and scalar twin);
 //! - [`block`]: eight-pixel group kernels for small triangles (AVX2 and scalar twin);
+//! - [`hiz`]: a tile's depth bounds for hierarchical z (AVX2 and scalar twin);
 //! - [`rasterizer`]: binning into tiles, parallel in-order tile execution, hierarchical
 //!   z, depth / id / G-buffer draws and exact occlusion-query counts;
 //! - [`images`]: PNG and EXR output;
@@ -19,6 +20,7 @@ pub mod camera;
 pub mod clip;
 pub mod device;
 pub mod halton;
+pub mod hiz;
 pub mod images;
 pub mod rasterizer;
 pub mod scene;

@@ -16,6 +16,7 @@
 use crate::aabb::Aabb;
 use crate::block::{count_block, cover_block, depth_block, Block, GROUP};
 use crate::clip::{clip_triangle, guard, ClipVertex};
+use crate::hiz::depth_range;
 use crate::setup::{setup, AttrPlanes, Rejected, ScreenTri};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
@@ -351,7 +352,7 @@ impl Rasterizer {
         self.tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
             let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
             for out in &chunks {
-                for (st, _) in &out.tris {
+                for st in &out.tris {
                     let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
                     if ty1 < row0 || ty0 >= row1 {
                         continue;
@@ -390,20 +391,22 @@ impl Rasterizer {
 
     /// Bins set-up triangles into the tiles, in order.
     fn distribute(&mut self, out: &mut SetUp) {
-        for (st, shade) in out.tris.drain(..) {
-            // Only the G-buffer path reads per-triangle shading data.
-            let index = match shade {
-                Some(s) if self.channels.gbuffer => {
+        // Only the G-buffer path has (and reads) per-triangle shading data.
+        let mut shading = out.shading.drain(..);
+        for st in out.tris.drain(..) {
+            let index = match shading.next() {
+                Some(s) => {
                     self.shading.push(s);
                     self.shading.len() as u32 - 1
                 }
-                _ => 0,
+                None => 0,
             };
             for tile in tiles_of(&st, self.tiles_x) {
                 self.bin(tile, index);
                 self.tiles[tile].bin_tris.push(st);
             }
         }
+        drop(shading);
         self.stats += std::mem::take(&mut out.stats);
     }
 
@@ -727,7 +730,9 @@ struct SetupScratch {
 /// Triangles set up from draw calls, waiting to be binned.
 #[derive(Default)]
 struct SetUp {
-    tris: Vec<(ScreenTri, Option<Shading>)>,
+    tris: Vec<ScreenTri>,
+    /// One per triangle for G-buffer draws, else empty.
+    shading: Vec<Shading>,
     stats: RasterStats,
 }
 
@@ -769,11 +774,14 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
             planes: AttrPlanes::default(),
             dynamic: call.previous.is_some(),
         };
-        let tris = &mut out.tris;
+        let (tris, shading) = (&mut out.tris, &mut out.shading);
         setup_triangle(ctx, tri, &mut scratch.poly, &mut out.stats, |mut st, planes| {
             st.object = call.object;
             st.draw = draw;
-            tris.push((st, Some(Shading { planes, ..shade })));
+            tris.push(st);
+            if ctx.gbuffer {
+                shading.push(Shading { planes, ..shade });
+            }
         });
     }
 }
@@ -819,22 +827,6 @@ fn tiles_of(t: &ScreenTri, tiles_x: u32) -> impl Iterator<Item = usize> {
     let (tx0, ty0) = (x0 as u32 / TILE, y0 as u32 / TILE);
     let (tx1, ty1) = ((x1 as u32 - 1) / TILE, (y1 as u32 - 1) / TILE);
     (ty0..=ty1).flat_map(move |ty| (tx0..=tx1).map(move |tx| (ty * tiles_x + tx) as usize))
-}
-
-/// The nearest and farthest depth of a tile, in eight lanes so the compiler vectorises
-/// it (depths are never NaN).
-fn depth_range(depth: &[f32]) -> (f32, f32) {
-    let (mut lo, mut hi) = ([f32::INFINITY; 8], [0f32; 8]);
-    let chunks = depth.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for k in 0..8 {
-            lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
-            hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
-        }
-    }
-    let near = lo.iter().chain(rest).copied().fold(f32::INFINITY, f32::min);
-    (near, hi.iter().chain(rest).copied().fold(0.0, f32::max))
 }
 
 /// Box faces as corner quads (bit 0 = x, bit 1 = y, bit 2 = z), counter-clockwise from
