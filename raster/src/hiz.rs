@@ -1,0 +1,62 @@
+//! Hierarchical z: the nearest and farthest depth of a tile, the bounds that let whole
+//! triangles and query boxes be rejected (or accepted) per tile. Refreshed often, so it
+//! has an AVX2 kernel beside its scalar twin (the compiler does not vectorise the
+//! scalar fold on baseline x86-64).
+
+/// The scalar twin of [`depth_range`].
+pub fn depth_range_scalar(depth: &[f32]) -> (f32, f32) {
+    depth.iter().fold((f32::INFINITY, 0.0), |(lo, hi), &d| (lo.min(d), hi.max(d)))
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn depth_range(depth: &[f32]) -> (f32, f32) {
+        let (mut lo, mut hi) = (_mm256_set1_ps(f32::INFINITY), _mm256_setzero_ps());
+        let chunks = depth.chunks_exact(8);
+        let rest = super::depth_range_scalar(chunks.remainder());
+        for c in chunks {
+            let v = _mm256_loadu_ps(c.as_ptr());
+            lo = _mm256_min_ps(lo, v);
+            hi = _mm256_max_ps(hi, v);
+        }
+        let (mut l, mut h) = ([0f32; 8], [0f32; 8]);
+        _mm256_storeu_ps(l.as_mut_ptr(), lo);
+        _mm256_storeu_ps(h.as_mut_ptr(), hi);
+        let near = l.iter().fold(rest.0, |a, &b| a.min(b));
+        (near, h.iter().fold(rest.1, |a, &b| a.max(b)))
+    }
+}
+
+/// The nearest and farthest of `depth` (`(∞, 0)` when empty); depths are never NaN.
+pub fn depth_range(depth: &[f32]) -> (f32, f32) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        return unsafe { avx2::depth_range(depth) };
+    }
+    depth_range_scalar(depth)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_vector_kernel_matches_its_scalar_twin() {
+        let mut seed = 5u32;
+        for len in 0..100 {
+            let v: Vec<f32> = (0..len)
+                .map(|_| {
+                    seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+                    (seed >> 8) as f32 / (1 << 24) as f32
+                })
+                .collect();
+            assert_eq!(depth_range(&v), depth_range_scalar(&v), "length {len}");
+        }
+    }
+}
