@@ -573,34 +573,36 @@ impl Rasterizer {
         let full = self.channels.gbuffer;
         let ids = self.channels.ids || full;
         let sized = |on: bool| if on { n } else { 0 };
-        let mut f = Frame {
+        Frame {
             width: self.width,
             height: self.height,
-            depth: vec![1.0; n],
-            ids: vec![NO_OBJECT; sized(ids)],
-            linear_depth: vec![f32::INFINITY; sized(full)],
-            normal: vec![Vec3::ZERO; sized(full)],
-            material: vec![0; sized(full)],
-            motion: vec![Vec3::ZERO; sized(full)],
-        };
-        for t in &self.tiles {
-            for y in 0..t.h {
-                let dst = ((t.y0 + y) as u32 * self.width + t.x0 as u32) as usize;
-                let src = (y * t.w) as usize;
-                let len = t.w as usize;
-                f.depth[dst..dst + len].copy_from_slice(&t.depth[src..src + len]);
-                if ids {
-                    f.ids[dst..dst + len].copy_from_slice(&t.ids[src..src + len]);
-                }
-                if full {
-                    f.linear_depth[dst..dst + len].copy_from_slice(&t.linear_depth[src..src + len]);
-                    f.normal[dst..dst + len].copy_from_slice(&t.normal[src..src + len]);
-                    f.material[dst..dst + len].copy_from_slice(&t.material[src..src + len]);
-                    f.motion[dst..dst + len].copy_from_slice(&t.motion[src..src + len]);
+            depth: self.gather(n, |t| &t.depth),
+            ids: self.gather(sized(ids), |t| &t.ids),
+            linear_depth: self.gather(sized(full), |t| &t.linear_depth),
+            normal: self.gather(sized(full), |t| &t.normal),
+            material: self.gather(sized(full), |t| &t.material),
+            motion: self.gather(sized(full), |t| &t.motion),
+        }
+    }
+
+    /// One buffer of the frame in row-major order (`n` = 0 for a buffer not kept),
+    /// copied from the tiles a row of tiles at a time, in parallel.
+    fn gather<T: Copy + Default + Send + Sync>(&self, n: usize, buffer: impl Fn(&Tile) -> &[T] + Sync) -> Vec<T> {
+        let mut out = vec![T::default(); n];
+        if n == 0 {
+            return out;
+        }
+        let (w, tiles_x) = (self.width as usize, self.tiles_x as usize);
+        out.par_chunks_mut(w * TILE as usize).zip(self.tiles.par_chunks(tiles_x)).for_each(|(rows, tiles)| {
+            for t in tiles {
+                let src = buffer(t);
+                for y in 0..t.h as usize {
+                    let (dst, len) = (y * w + t.x0 as usize, t.w as usize);
+                    rows[dst..dst + len].copy_from_slice(&src[y * len..(y + 1) * len]);
                 }
             }
-        }
-        f
+        });
+        out
     }
 
     /// Appends work to a tile's bin, remembering the tile for the next flush.
