@@ -173,11 +173,14 @@ pub struct Tssao {
     pub params: TssaoParams,
     samples: Samples,
     history: Option<History>,
+    /// The AO buffer of two frames ago, reused as the next frame's output (ping-pong),
+    /// so a frame allocates no new buffer.
+    spare: Vec<Cell>,
 }
 
 impl Tssao {
     pub fn new(params: TssaoParams) -> Tssao {
-        Tssao { params, samples: Samples::default(), history: None }
+        Tssao { params, samples: Samples::default(), history: None, spare: Vec::new() }
     }
 
     /// Forgets the history (as after a camera cut the reprojection would).
@@ -189,35 +192,40 @@ impl Tssao {
     pub fn step(&mut self, g: GBuffer) -> TssaoFrame {
         let w = g.width as usize;
         let blank = Cell { ao: 1.0, n: 0.0, inv_depth: 0.0, index: 0, age: 0, why: Invalidation::Offscreen, taps: 0 };
-        let mut cells = vec![blank; g.len()];
+        let mut cells = std::mem::take(&mut self.spare);
+        cells.resize(g.len(), blank);
         let to_previous = self.history.as_ref().map(|h| view_to_previous(&h.g, &g));
         let tiles = MotionTiles::new(&g);
         cells.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
             for (x, cell) in row.iter_mut().enumerate() {
                 let p = y * w + x;
-                if g.valid[p] {
-                    *cell = self.refine(&g, &tiles, to_previous.as_ref(), p, x as u32, y as u32);
-                }
+                *cell = if g.valid[p] {
+                    self.refine(&g, &tiles, to_previous.as_ref(), p, x as u32, y as u32)
+                } else {
+                    blank
+                };
             }
         });
-        let raw: Vec<f32> = cells.iter().map(|c| c.ao).collect();
+        let raw: Vec<f32> = cells.par_iter().map(|c| c.ao).collect();
         let n_max = self.params.n_max as f32;
-        let convergence: Vec<f32> = cells.iter().map(|c| c.n.min(n_max) / n_max).collect();
+        let convergence: Vec<f32> = cells.par_iter().map(|c| c.n.min(n_max) / n_max).collect();
         let filter = ConvergenceFilter {
             width: self.params.filter_width,
             c_adaptive: self.params.c_adaptive,
             sigma: self.params.filter_sigma * self.params.kernel.radius,
         };
         let (ao, filter_taps) = filter.apply(&g, &raw, &convergence);
-        let taps = cells.iter().map(|c| c.taps as u64).sum::<u64>() + filter_taps;
+        let taps = cells.par_iter().map(|c| c.taps as u64).sum::<u64>() + filter_taps;
         let frame = TssaoFrame {
             ao,
             convergence,
-            age: cells.iter().map(|c| c.age).collect(),
-            invalidation: cells.iter().map(|c| c.why).collect(),
+            age: cells.par_iter().map(|c| c.age).collect(),
+            invalidation: cells.par_iter().map(|c| c.why).collect(),
             taps,
         };
-        self.history = Some(History { g, cells });
+        if let Some(old) = self.history.replace(History { g, cells }) {
+            self.spare = old.cells;
+        }
         frame
     }
 
@@ -230,7 +238,8 @@ impl Tssao {
             if let Some((ox, oy, d_new)) = locate(&h.g, g, m, p) {
                 reads += 4;
                 let taps = bilinear_taps(&h.g, ox, oy);
-                let texels = taps.map(|(q, _)| h.cells[q]);
+                // Indexed one by one: `taps.map` copies through a slow generic path.
+                let texels = [h.cells[taps[0].0], h.cells[taps[1].0], h.cells[taps[2].0], h.cells[taps[3].0]];
                 let continuous = continuous_surface(&texels, &taps, d_new, prm.depth_epsilon);
                 let (mut sum_ao, mut sum_n, mut sum_w, mut best) = (0.0, 0.0, 0.0, (0.0, 0usize));
                 for (k, &(_, wt)) in taps.iter().enumerate() {
