@@ -168,6 +168,7 @@ fn pictures(out: &OutDir, setup: &SubdivideSetup<'_>, cut: &CutData) -> Result<(
         scene: s.scene.name.clone(),
         hash: s.scene.geometry_hash(),
         boxes: cut.cells.iter().enumerate().map(|(i, &(b, _))| (i as u32, b)).collect(),
+        cuts: vec![],
         pvs: cut.pvs_scene_objects.clone(),
     };
     out.write("viewcells_int.txt", file.to_text())?;

@@ -497,13 +497,11 @@ pub fn pvs_cells(
 ) -> vislab_culling::pvs::file::PvsCells {
     let groups = history.partition(count);
     let pvs = group_pvs(cells, &history.leaf_nodes, &groups);
-    let boxes = history
-        .leaf_nodes
-        .iter()
-        .zip(&groups)
-        .filter_map(|(&leaf, &g)| cells.leaf(leaf).map(|c| (g as u32, c.bounds)))
-        .collect();
-    vislab_culling::pvs::file::PvsCells { scene: s.scene.name.clone(), hash: s.scene.geometry_hash(), boxes, pvs }
+    let leaves: Vec<_> =
+        history.leaf_nodes.iter().zip(&groups).filter_map(|(&leaf, &g)| cells.leaf(leaf).map(|c| (g, c))).collect();
+    let boxes = leaves.iter().map(|&(g, c)| (g as u32, c.bounds)).collect();
+    let cuts = leaves.iter().enumerate().flat_map(|(k, (_, c))| c.cuts.iter().map(move |&p| (k, p))).collect();
+    vislab_culling::pvs::file::PvsCells { scene: s.scene.name.clone(), hash: s.scene.geometry_hash(), boxes, cuts, pvs }
 }
 
 /// A horizontal cut through AV-M's `count` view cells at height `y` (fig. 3.3, 3.6): each

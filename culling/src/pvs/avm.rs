@@ -4,7 +4,8 @@
 //! form the merge history tree; cutting it after k merges gives the best found partition
 //! of N − k cells (3.4.4.1).
 
-use super::bsp::{object_cost, ObjectInfo, ViewCells};
+use super::bsp::{object_cost, Cell, ObjectInfo, ViewCells};
+use super::polytope::{box_planes, Plane, Polytope};
 use super::render_cost::{volume, RenderCostModel};
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -142,10 +143,12 @@ impl Ord for Candidate {
     }
 }
 
-/// Pairs of leaves that share a face of positive area.
+/// Pairs of leaves that share a face of positive area: box cells by matching faces,
+/// and pairs with a cut cell by the area of its boundary inside the other.
 pub fn neighbours(cells: &ViewCells, leaves: &[usize]) -> Vec<(usize, usize)> {
-    let bounds: Vec<Aabb> = leaves.iter().filter_map(|&n| cells.leaf(n).map(|c| c.bounds)).collect();
-    let mut pairs = vec![];
+    let leaf_cells: Vec<&Cell> = leaves.iter().filter_map(|&n| cells.leaf(n)).collect();
+    let bounds: Vec<Aabb> = leaf_cells.iter().map(|c| c.bounds).collect();
+    let mut pairs = cut_neighbours(&leaf_cells);
     for axis in 0..3 {
         let mut by_max: HashMap<u32, Vec<usize>> = HashMap::new();
         for (i, b) in bounds.iter().enumerate() {
@@ -155,7 +158,8 @@ pub fn neighbours(cells: &ViewCells, leaves: &[usize]) -> Vec<(usize, usize)> {
             for &i in by_max.get(&b.min[axis].to_bits()).into_iter().flatten() {
                 let a = &bounds[i];
                 let overlap = (0..3).filter(|&k| k != axis).all(|k| a.max[k] > b.min[k] && a.min[k] < b.max[k]);
-                if overlap {
+                let boxes = leaf_cells[i].cuts.is_empty() && leaf_cells[j].cuts.is_empty();
+                if overlap && boxes {
                     pairs.push((i.min(j), i.max(j)));
                 }
             }
@@ -166,6 +170,34 @@ pub fn neighbours(cells: &ViewCells, leaves: &[usize]) -> Vec<(usize, usize)> {
     pairs
 }
 
+/// The neighbour pairs that involve a cell cut by an oblique plane: candidates are
+/// pairs whose bounding boxes meet; a pair counts when the cut cell's boundary has
+/// area inside the other cell.
+fn cut_neighbours(cells: &[&Cell]) -> Vec<(usize, usize)> {
+    let cut: Vec<usize> = (0..cells.len()).filter(|&i| !cells[i].cuts.is_empty()).collect();
+    let polytopes: Vec<Option<Polytope>> =
+        cut.par_iter().map(|&i| Polytope::from_cuts(&cells[i].bounds, &cells[i].cuts)).collect();
+    cut.par_iter()
+        .zip(&polytopes)
+        .flat_map_iter(|(&i, poly)| {
+            let a = &cells[i].bounds;
+            let tol = 1e-5 * (a.max - a.min).length();
+            (0..cells.len())
+                .filter(move |&j| {
+                    let b = &cells[j].bounds;
+                    j != i && (0..3).all(|k| a.max[k] >= b.min[k] - tol && a.min[k] <= b.max[k] + tol)
+                })
+                .filter(move |&j| {
+                    let Some(p) = poly else { return false };
+                    let region: Vec<Plane> =
+                        box_planes(&cells[j].bounds).into_iter().chain(cells[j].cuts.iter().copied()).collect();
+                    p.contact_area(&region) > p.area_tolerance()
+                })
+                .map(move |j| (i.min(j), i.max(j)))
+        })
+        .collect()
+}
+
 /// Merges the leaves of `cells` down to one cell, recording the history.
 pub fn merge(cells: &ViewCells, objects: &[ObjectInfo], model: &RenderCostModel) -> MergeHistory {
     let leaf_nodes = cells.leaf_nodes();
@@ -174,7 +206,7 @@ pub fn merge(cells: &ViewCells, objects: &[ObjectInfo], model: &RenderCostModel)
         .iter()
         .filter_map(|&n| cells.leaf(n))
         .map(|c| Cluster {
-            volume: volume(&c.bounds),
+            volume: c.volume,
             bounds: c.bounds,
             pvs: c.pvs.clone(),
             cost: c.cost,

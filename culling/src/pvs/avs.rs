@@ -5,14 +5,18 @@
 //! the leaf (a subset above a limit) and are evaluated by one sweep per axis that counts
 //! the objects seen on either side incrementally.
 //!
-//! This version splits with axis-aligned planes only, so cells stay boxes; during a
-//! sweep each object's cost r̄(O, V) is that of the leaf being split, and the children's
-//! costs are computed anew once the split is made.
+//! Optionally, the planes of the largest scene polygons that cut a leaf are tried too
+//! (geometry-aligned planes, [`super::geometry_planes`]), each evaluated directly; they
+//! make cells convex polytopes. During the evaluation each object's cost r̄(O, V) is that
+//! of the leaf being split, and the children's costs are computed anew once the split is
+//! made.
 
 #[cfg(test)]
 use super::bsp::make_cell;
-use super::bsp::{clip, halves, object_cost, BspNode, Cell, ObjectInfo, ViewCells};
+use super::bsp::{clip_cell, halves, object_cost, BspNode, Cell, ObjectInfo, ViewCells};
+use super::geometry_planes::GeometryPlane;
 use super::memory::MemoryLimit;
+use super::polytope::{Plane, Polytope};
 use super::ranked::Ranked;
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
@@ -36,6 +40,9 @@ pub struct AvsParams {
     pub absolute_weight: f64,
     /// Stop once the cells and their PVSs need this much memory (the SEQ baseline of 3.5.6).
     pub memory_limit: Option<MemoryLimit>,
+    /// Geometry-aligned planes tried per leaf besides the axis sweeps (the largest
+    /// polygons cutting it); 0 keeps every cell a box.
+    pub geometry_planes: usize,
 }
 
 impl Default for AvsParams {
@@ -47,22 +54,22 @@ impl Default for AvsParams {
             max_candidates: 64,
             absolute_weight: 0.01,
             memory_limit: None,
+            geometry_planes: 0,
         }
     }
 }
 
-/// A leaf's best split: axis, position and the cost reduction (in Vol·µs).
+/// A leaf's best split: the plane and the cost reduction (in Vol·µs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Split {
-    axis: usize,
-    position: f32,
+    plane: Plane,
     reduction: f64,
 }
 
 /// A queue entry: a leaf and its best split.
 type Entry = Ranked<Split>;
 
-/// Builds the AV-S subdivision of `view_space` from `segments`.
+/// Builds the AV-S subdivision of `view_space` from `segments` with axis-aligned planes.
 pub fn subdivide(
     view_space: Aabb,
     segments: &[Segment],
@@ -70,12 +77,32 @@ pub fn subdivide(
     model: &RenderCostModel,
     params: &AvsParams,
 ) -> ViewCells {
+    subdivide_with_planes(view_space, segments, objects, model, params, &[])
+}
+
+/// AV-S that also tries, per leaf, up to `params.geometry_planes` of `planes` (largest
+/// first) that cut it.
+pub fn subdivide_with_planes(
+    view_space: Aabb,
+    segments: &[Segment],
+    objects: &[ObjectInfo],
+    model: &RenderCostModel,
+    params: &AvsParams,
+    planes: &[GeometryPlane],
+) -> ViewCells {
     let mut cells = ViewCells::new(view_space, segments, objects, model);
+    let overlapping = |list: &[u32], b: &Aabb| -> Vec<u32> {
+        list.iter().copied().filter(|&i| overlaps(&planes[i as usize].bounds, b)).collect()
+    };
+    let all: Vec<u32> = if params.geometry_planes > 0 { (0..planes.len() as u32).collect() } else { vec![] };
+    // Per node, the geometry planes whose polygons reach into it.
+    let mut near: Vec<Vec<u32>> = vec![overlapping(&all, &view_space)];
+    let ctx = Context { segments, objects, model, params, planes };
     let total_volume = volume(&view_space);
-    let weighted = |c: &ViewCells, n: usize| c.leaf(n).map_or(0.0, |l| volume(&l.bounds) * l.cost);
+    let weighted = |c: &ViewCells, n: usize| c.leaf(n).map_or(0.0, |l| l.volume * l.cost);
     let mut total_cost = weighted(&cells, 0) / total_volume;
     let mut queue = BinaryHeap::new();
-    push(&mut queue, &cells.nodes, 0, segments, objects, model, params);
+    push(&mut queue, &cells.nodes, 0, &near[0], &ctx);
     let (mut leaves, mut stagnant) = (1usize, 0usize);
     let pvs_len = |c: &ViewCells, n: usize| c.leaf(n).map_or(0, |l| l.pvs.len() as u64);
     let mut entries = pvs_len(&cells, 0);
@@ -86,7 +113,11 @@ pub fn subdivide(
         let Some(Ranked { node, item: split, .. }) = queue.pop() else { break };
         let before = weighted(&cells, node);
         entries -= pvs_len(&cells, node);
-        let children = cells.split(node, split.axis, split.position, segments, objects, model);
+        let children = cells.split_by(node, split.plane, segments, objects, model);
+        for &c in &children {
+            near.resize(near.len().max(c + 1), vec![]);
+            near[c] = cells.leaf(c).map_or(vec![], |l| overlapping(&near[node], &l.bounds));
+        }
         entries += children.iter().map(|&c| pvs_len(&cells, c)).sum::<u64>();
         leaves += 1;
         let reduction = (before - children.iter().map(|&c| weighted(&cells, c)).sum::<f64>()) / total_volume;
@@ -97,12 +128,12 @@ pub fn subdivide(
         }
         let [a, b] = children.map(|c| (c, cells.leaf(c)));
         let (sa, sb) = rayon::join(
-            || a.1.and_then(|l| best_split(l, segments, objects, model, params)),
-            || b.1.and_then(|l| best_split(l, segments, objects, model, params)),
+            || a.1.and_then(|l| best_split(l, &near[a.0], &ctx)),
+            || b.1.and_then(|l| best_split(l, &near[b.0], &ctx)),
         );
         for (node, split) in [(a.0, sa), (b.0, sb)] {
             if let (Some(split), Some(l)) = (split, cells.leaf(node)) {
-                let priority = split.reduction + params.absolute_weight * volume(&l.bounds) * l.cost;
+                let priority = split.reduction + params.absolute_weight * l.volume * l.cost;
                 queue.push(Ranked { priority, node, item: split });
             }
         }
@@ -110,31 +141,32 @@ pub fn subdivide(
     cells
 }
 
+/// What evaluating a split needs besides the cell.
+struct Context<'a> {
+    segments: &'a [Segment],
+    objects: &'a [ObjectInfo],
+    model: &'a RenderCostModel,
+    params: &'a AvsParams,
+    planes: &'a [GeometryPlane],
+}
+
+fn overlaps(a: &Aabb, b: &Aabb) -> bool {
+    (a.min.cmple(b.max) & a.max.cmpge(b.min)).all()
+}
+
 /// Queues leaf `node` with its best split, if it has one.
-fn push(
-    queue: &mut BinaryHeap<Entry>,
-    nodes: &[BspNode],
-    node: usize,
-    segments: &[Segment],
-    objects: &[ObjectInfo],
-    model: &RenderCostModel,
-    params: &AvsParams,
-) {
+fn push(queue: &mut BinaryHeap<Entry>, nodes: &[BspNode], node: usize, near: &[u32], ctx: &Context) {
     let BspNode::Leaf(cell) = &nodes[node] else { return };
-    if let Some(split) = best_split(cell, segments, objects, model, params) {
-        let priority = split.reduction + params.absolute_weight * volume(&cell.bounds) * cell.cost;
+    if let Some(split) = best_split(cell, near, ctx) {
+        let priority = split.reduction + ctx.params.absolute_weight * cell.volume * cell.cost;
         queue.push(Ranked { priority, node, item: split });
     }
 }
 
-/// The best axis-aligned split of a cell by sweeping candidate planes on each axis.
-fn best_split(
-    cell: &Cell,
-    segments: &[Segment],
-    objects: &[ObjectInfo],
-    model: &RenderCostModel,
-    params: &AvsParams,
-) -> Option<Split> {
+/// The best split of a cell: sweeps over candidate planes on each axis, and the
+/// geometry-aligned planes among `near` that cut it.
+fn best_split(cell: &Cell, near: &[u32], ctx: &Context) -> Option<Split> {
+    let (segments, objects, model, params) = (ctx.segments, ctx.objects, ctx.model, ctx.params);
     if cell.segments.is_empty() || cell.pvs.is_empty() {
         return None;
     }
@@ -146,14 +178,56 @@ fn best_split(
         .iter()
         .filter_map(|&i| {
             let s = &segments[i as usize];
-            clip(s, &cell.bounds).map(|(a, b)| (a, b, s.objects.map(|o| o.and_then(local))))
+            clip_cell(s, cell).map(|(a, b)| (a, b, s.objects.map(|o| o.and_then(local))))
         })
         .collect();
-    let parent = volume(&cell.bounds) * cell.cost;
+    let parent = cell.volume * cell.cost;
     let per_axis: Vec<Option<Split>> =
         (0..3usize).into_par_iter().map(|axis| axis_split(cell, &clipped, &cost, parent, axis, params)).collect();
-    // The first axis wins ties, as a sequential scan would.
-    per_axis.into_iter().flatten().fold(None, |best: Option<Split>, s| match best {
+    let geometric = geometry_split(cell, near, ctx, &clipped, &cost, parent);
+    // The first axis wins ties, then the axes win over geometry, as a sequential scan would.
+    per_axis.into_iter().chain([geometric]).flatten().fold(None, |best: Option<Split>, s| match best {
+        Some(b) if b.reduction >= s.reduction => Some(b),
+        _ => Some(s),
+    })
+}
+
+/// The best of the first `geometry_planes` planes of `near` that cut the cell, each
+/// evaluated by splitting its polytope and the clipped segments.
+fn geometry_split(
+    cell: &Cell,
+    near: &[u32],
+    ctx: &Context,
+    clipped: &[(Vec3, Vec3, [Option<usize>; 2])],
+    cost: &[f64],
+    parent: f64,
+) -> Option<Split> {
+    if ctx.params.geometry_planes == 0 || near.is_empty() {
+        return None;
+    }
+    let polytope = Polytope::from_cuts(&cell.bounds, &cell.cuts)?;
+    let cutting = near.iter().filter_map(|&i| {
+        let plane = ctx.planes[i as usize].plane;
+        let [below, above] = polytope.split(&plane);
+        Some((plane, below?.volume(), above?.volume()))
+    });
+    let evaluated: Vec<(Plane, f64, f64)> = cutting.take(ctx.params.geometry_planes).collect();
+    let splits: Vec<Split> = evaluated
+        .par_iter()
+        .map(|&(plane, below, above)| {
+            let (mut back, mut front) = (vec![false; cost.len()], vec![false; cost.len()]);
+            for (a, b, objs) in clipped {
+                let (da, db) = (plane.distance(*a), plane.distance(*b));
+                for &o in objs.iter().flatten() {
+                    back[o] |= da.min(db) < 0.0;
+                    front[o] |= da.max(db) > 0.0;
+                }
+            }
+            let side = |seen: &[bool]| seen.iter().zip(cost).filter(|p| *p.0).map(|p| p.1).sum::<f64>();
+            Split { plane, reduction: parent - below * side(&back) - above * side(&front) }
+        })
+        .collect();
+    splits.into_iter().fold(None, |best: Option<Split>, s| match best {
         Some(b) if b.reduction >= s.reduction => Some(b),
         _ => Some(s),
     })
@@ -169,6 +243,18 @@ fn axis_split(
     params: &AvsParams,
 ) -> Option<Split> {
     let mut best: Option<Split> = None;
+    // A cut cell's sides are measured on its polytope; a box's are box halves.
+    let polytope = (!cell.cuts.is_empty()).then(|| Polytope::from_cuts(&cell.bounds, &cell.cuts)).flatten();
+    let side_volumes = |x: f32| match &polytope {
+        None => {
+            let (below, above) = halves(&cell.bounds, axis, x);
+            (volume(&below), volume(&above))
+        }
+        Some(p) => {
+            let v = p.split(&Plane::axis(axis, x)).map(|side| side.map_or(0.0, |s| s.volume()));
+            (v[0], v[1])
+        }
+    };
     {
         let (lo_b, hi_b) = (cell.bounds.min[axis], cell.bounds.max[axis]);
         if hi_b - lo_b <= 1e-5 * (1.0 + hi_b.abs()) {
@@ -219,11 +305,11 @@ fn axis_split(
                 }
                 ei += 1;
             }
-            let (below, above) = halves(&cell.bounds, axis, x);
-            let after = volume(&below) * back_cost + volume(&above) * front_cost.max(0.0);
+            let (below, above) = side_volumes(x);
+            let after = below * back_cost + above * front_cost.max(0.0);
             let reduction = parent - after;
             if best.is_none_or(|b| reduction > b.reduction) {
-                best = Some(Split { axis, position: x, reduction });
+                best = Some(Split { plane: Plane::axis(axis, x), reduction });
             }
         }
     }
@@ -271,7 +357,8 @@ mod tests {
         let all: Vec<u32> = (0..segments.len() as u32).collect();
         let cell = make_cell(vs, all, &segments, &objects, &m);
         let params = AvsParams { max_candidates: 1000, ..AvsParams::default() };
-        let split = best_split(&cell, &segments, &objects, &m, &params).unwrap();
+        let ctx = Context { segments: &segments, objects: &objects, model: &m, params: &params, planes: &[] };
+        let split = best_split(&cell, &[], &ctx).unwrap();
         // Brute force: every end point on every axis, explicit PVSs with the cell's costs.
         let cost = |o: u32| object_cost(&objects, o, &m, &vs);
         let mut best = f64::NEG_INFINITY;
@@ -316,7 +403,7 @@ mod tests {
             let params = AvsParams { max_cells: cells, stagnation: usize::MAX, ..AvsParams::default() };
             let vc = subdivide(vs, &segments, &objects, &m, &params);
             assert!(vc.cell_count() <= cells);
-            let total: f64 = vc.leaves().map(|c| volume(&c.bounds)).sum();
+            let total: f64 = vc.leaves().map(|c| c.volume).sum();
             assert!((total - volume(&vs)).abs() < 1e-6 * volume(&vs), "leaves cover {total}");
             let cost = vc.render_cost(&segments, &objects, &m);
             assert!(cost <= last * (1.0 + 1e-9), "{cells} cells: {cost} after {last}");

@@ -1,8 +1,11 @@
-//! The view space partition shared by every construction method: a BSP tree with
-//! axis-aligned planes whose leaves are box-shaped view cells, each with the visibility
-//! segments through it and the PVS they give (thesis 3.4.2.2), and the expected render
-//! cost c_r of eq. 3.1 evaluated with any set of segments.
+//! The view space partition shared by every construction method: a BSP tree whose
+//! leaves are view cells, each with the visibility segments through it and the PVS they
+//! give (thesis 3.4.2.2), and the expected render cost c_r of eq. 3.1 evaluated with any
+//! set of segments. Axis-aligned planes keep cells boxes; a plane of any other
+//! orientation (geometry-aligned, 3.4.3.1) makes them convex polytopes, kept as their
+//! bounding box and the oblique half-spaces that cut it down.
 
+use super::polytope::{Plane, Polytope};
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
 use glam::Vec3;
@@ -20,18 +23,21 @@ pub struct ObjectInfo {
 #[derive(Clone, Debug, PartialEq)]
 pub enum BspNode {
     Leaf(Cell),
-    /// Split by the plane `axis` = `position`: `children[0]` below, `children[1]` above.
+    /// Split by `plane`: `children[0]` below, `children[1]` above (ties go above).
     Inner {
-        axis: usize,
-        position: f32,
+        plane: Plane,
         children: [usize; 2],
     },
 }
 
-/// A view cell: its box, the construction segments through it and its PVS.
+/// A view cell: its region, the construction segments through it and its PVS.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cell {
+    /// The bounding box; the cell itself when `cuts` is empty.
     pub bounds: Aabb,
+    /// Oblique planes the cell lies below (it is `bounds` cut down by them).
+    pub cuts: Vec<Plane>,
+    pub volume: f64,
     pub segments: Vec<u32>,
     /// Sorted object ids seen by the segments.
     pub pvs: Vec<u32>,
@@ -67,16 +73,16 @@ impl ViewCells {
         while let Some(i) = stack.pop() {
             match &self.nodes[i] {
                 BspNode::Leaf(c) => {
-                    if clip(s, &c.bounds).is_some() {
+                    if clip_cell(s, c).is_some() {
                         out.push(i);
                     }
                 }
-                &BspNode::Inner { axis, position, children } => {
-                    let (lo, hi) = (s.a[axis].min(s.b[axis]), s.a[axis].max(s.b[axis]));
-                    if lo < position {
+                BspNode::Inner { plane, children } => {
+                    let (da, db) = (plane.distance(s.a), plane.distance(s.b));
+                    if da.min(db) < 0.0 {
                         stack.push(children[0]);
                     }
-                    if hi > position {
+                    if da.max(db) > 0.0 {
                         stack.push(children[1]);
                     }
                 }
@@ -137,7 +143,7 @@ impl ViewCells {
         let mut bounds_of: Vec<Option<Aabb>> = vec![None; groups];
         for (&n, &g) in leaves.iter().zip(group_of) {
             if let Some(c) = self.leaf(n) {
-                out[g].0 += volume(&c.bounds);
+                out[g].0 += c.volume;
                 bounds_of[g] = Some(match bounds_of[g] {
                     Some(b) => Aabb { min: b.min.min(c.bounds.min), max: b.max.max(c.bounds.max) },
                     None => c.bounds,
@@ -153,6 +159,27 @@ impl ViewCells {
 
 pub fn object_cost(objects: &[ObjectInfo], o: u32, model: &RenderCostModel, cell: &Aabb) -> f64 {
     objects.get(o as usize).map_or(0.0, |info| model.object_cost(info.triangles, &info.bounds, cell))
+}
+
+/// The part of a segment inside a cell, as its end points, if any.
+pub fn clip_cell(s: &Segment, c: &Cell) -> Option<(Vec3, Vec3)> {
+    let (a, b) = clip(s, &c.bounds)?;
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for p in &c.cuts {
+        let (da, db) = (p.distance(a), p.distance(b));
+        if da >= 0.0 && db >= 0.0 {
+            return None;
+        }
+        if da > 0.0 {
+            t0 = t0.max(da / (da - db));
+        } else if db > 0.0 {
+            t1 = t1.min(da / (da - db));
+        }
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some((a + (b - a) * t0, a + (b - a) * t1))
 }
 
 /// The part of a segment inside a box, as its end points, if any.
@@ -195,26 +222,44 @@ impl ViewCells {
         objects: &[ObjectInfo],
         model: &RenderCostModel,
     ) -> [usize; 2] {
+        self.split_by(node, Plane::axis(axis, position), segments, objects, model)
+    }
+
+    /// Splits leaf `node` by any plane, as [`ViewCells::split`].
+    pub fn split_by(
+        &mut self,
+        node: usize,
+        plane: Plane,
+        segments: &[Segment],
+        objects: &[ObjectInfo],
+        model: &RenderCostModel,
+    ) -> [usize; 2] {
         let BspNode::Leaf(cell) = std::mem::replace(&mut self.nodes[node], BspNode::Leaf(empty_cell())) else {
             panic!("split of inner node {node}")
         };
-        let (below, above) = halves(&cell.bounds, axis, position);
-        let side = |keep: &dyn Fn(f32, f32) -> bool| -> Vec<u32> {
+        let side = |below: bool| -> Vec<u32> {
             cell.segments
                 .iter()
                 .copied()
                 .filter(|&i| {
-                    clip(&segments[i as usize], &cell.bounds)
-                        .is_some_and(|(a, b)| keep(a[axis].min(b[axis]), a[axis].max(b[axis])))
+                    clip_cell(&segments[i as usize], &cell).is_some_and(|(a, b)| {
+                        let (da, db) = (plane.distance(a), plane.distance(b));
+                        if below {
+                            da.min(db) < 0.0
+                        } else {
+                            da.max(db) > 0.0
+                        }
+                    })
                 })
                 .collect()
         };
-        let back = make_cell(below, side(&|lo, _| lo < position), segments, objects, model);
-        let front = make_cell(above, side(&|_, hi| hi > position), segments, objects, model);
+        let [back, front] = regions(&cell, &plane);
+        let back = make_region_cell(back, side(true), segments, objects, model);
+        let front = make_region_cell(front, side(false), segments, objects, model);
         let children = [self.nodes.len(), self.nodes.len() + 1];
         self.nodes.push(BspNode::Leaf(back));
         self.nodes.push(BspNode::Leaf(front));
-        self.nodes[node] = BspNode::Inner { axis, position, children };
+        self.nodes[node] = BspNode::Inner { plane, children };
         self.split_order.push(node);
         children
     }
@@ -250,8 +295,8 @@ impl ViewCells {
     /// The leaf containing point `p` (ties go above the plane).
     pub fn locate(&self, p: Vec3) -> usize {
         let mut n = 0;
-        while let BspNode::Inner { axis, position, children } = &self.nodes[n] {
-            n = children[(p[*axis] >= *position) as usize];
+        while let BspNode::Inner { plane, children } = &self.nodes[n] {
+            n = children[(plane.distance(p) >= 0.0) as usize];
         }
         n
     }
@@ -275,9 +320,28 @@ impl ViewCells {
     }
 }
 
-/// A cell with its PVS and r(PVS).
+/// A box cell with its PVS and r(PVS).
 pub fn make_cell(
     bounds: Aabb,
+    segs: Vec<u32>,
+    segments: &[Segment],
+    objects: &[ObjectInfo],
+    model: &RenderCostModel,
+) -> Cell {
+    make_region_cell(Region { bounds, cuts: vec![], volume: volume(&bounds) }, segs, segments, objects, model)
+}
+
+/// A view cell's region: bounding box, oblique cuts and volume.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Region {
+    pub bounds: Aabb,
+    pub cuts: Vec<Plane>,
+    pub volume: f64,
+}
+
+/// A cell of any region with its PVS and r(PVS) (r̄ from the bounding box).
+pub fn make_region_cell(
+    region: Region,
     segs: Vec<u32>,
     segments: &[Segment],
     objects: &[ObjectInfo],
@@ -286,8 +350,33 @@ pub fn make_cell(
     let mut pvs: Vec<u32> = segs.iter().flat_map(|&i| segments[i as usize].objects.into_iter().flatten()).collect();
     pvs.sort_unstable();
     pvs.dedup();
+    let Region { bounds, cuts, volume } = region;
     let cost = pvs.iter().map(|&o| object_cost(objects, o, model, &bounds)).sum();
-    Cell { bounds, segments: segs, pvs, cost }
+    Cell { bounds, cuts, volume, segments: segs, pvs, cost }
+}
+
+/// The regions below and above `plane` of a cell: box halves for an axis-aligned plane
+/// through a box cell, else the two parts of its polytope (an oblique plane becomes a
+/// cut of both). A side with no volume is an empty region.
+pub fn regions(cell: &Cell, plane: &Plane) -> [Region; 2] {
+    let axis = (0..3).find(|&k| plane.normal[k] == 1.0 && plane.normal.length_squared() == 1.0);
+    if let (Some(axis), true) = (axis, cell.cuts.is_empty()) {
+        return [halves(&cell.bounds, axis, plane.offset).0, halves(&cell.bounds, axis, plane.offset).1]
+            .map(|bounds| Region { bounds, cuts: vec![], volume: volume(&bounds) });
+    }
+    let parts = Polytope::from_cuts(&cell.bounds, &cell.cuts).map(|p| p.split(plane));
+    let [below, above] = parts.unwrap_or([None, None]);
+    let oblique = axis.is_none();
+    [(below, *plane), (above, plane.flipped())].map(|(part, cut)| match part {
+        Some(p) => {
+            let mut cuts = cell.cuts.clone();
+            if oblique {
+                cuts.push(cut);
+            }
+            Region { bounds: p.bounds(), cuts, volume: p.volume() }
+        }
+        None => Region { bounds: Aabb { min: cell.bounds.min, max: cell.bounds.min }, cuts: vec![], volume: 0.0 },
+    })
 }
 
 /// The two halves of a box cut at `axis` = `position`.
@@ -299,5 +388,12 @@ pub fn halves(b: &Aabb, axis: usize, position: f32) -> (Aabb, Aabb) {
 }
 
 fn empty_cell() -> Cell {
-    Cell { bounds: Aabb { min: Vec3::ZERO, max: Vec3::ZERO }, segments: vec![], pvs: vec![], cost: 0.0 }
+    Cell {
+        bounds: Aabb { min: Vec3::ZERO, max: Vec3::ZERO },
+        cuts: vec![],
+        volume: 0.0,
+        segments: vec![],
+        pvs: vec![],
+        cost: 0.0,
+    }
 }

@@ -12,10 +12,12 @@
 //! cells 2                     # number of view cells
 //! box 0 -10 0 -10 0 5 10      # cell id, then min x y z and max x y z; a cell may have many boxes
 //! box 1 0 0 -10 10 5 10
+//! cut 0.87 0 0.5 4.2          # the box above is cut down to n·p ≤ d (n x y z, then d)
 //! pvs 0 3 7 12                # cell id, then the object ids it may see
 //! pvs 1 7 8
 //! ```
 
+use super::polytope::Plane;
 use vislab_raster::Aabb;
 
 /// View cells with PVSs, for one scene.
@@ -25,22 +27,33 @@ pub struct PvsCells {
     pub hash: u64,
     /// (cell, box) pairs: a cell is a union of boxes.
     pub boxes: Vec<(u32, Aabb)>,
+    /// (box index, plane): the box is cut down to the points below the plane (cells
+    /// that geometry-aligned planes made polytopes).
+    pub cuts: Vec<(usize, Plane)>,
     /// Sorted object ids per cell.
     pub pvs: Vec<Vec<u32>>,
 }
 
 impl PvsCells {
-    /// The cell whose box contains `p` (the first listed, on a shared face).
+    /// The cell whose (cut) box contains `p` (the first listed, on a shared face).
     pub fn cell_at(&self, p: glam::Vec3) -> Option<usize> {
-        self.boxes.iter().find(|(_, b)| (p.cmpge(b.min) & p.cmple(b.max)).all()).map(|&(c, _)| c as usize)
+        let inside = |k: usize, b: &Aabb| {
+            (p.cmpge(b.min) & p.cmple(b.max)).all()
+                && self.cuts.iter().filter(|c| c.0 == k).all(|(_, plane)| plane.distance(p) <= 0.0)
+        };
+        self.boxes.iter().enumerate().find(|(k, (_, b))| inside(*k, b)).map(|(_, &(c, _))| c as usize)
     }
 
     pub fn to_text(&self) -> String {
         let mut s =
             format!("# vislab view cells\nscene {}\nhash {:016x}\ncells {}\n", self.scene, self.hash, self.pvs.len());
-        for (c, b) in &self.boxes {
+        for (k, (c, b)) in self.boxes.iter().enumerate() {
             let v = [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(|x| x.to_string());
             s += &format!("box {c} {}\n", v.join(" "));
+            for (_, p) in self.cuts.iter().filter(|c| c.0 == k) {
+                let n = p.normal;
+                s += &format!("cut {} {} {} {}\n", n.x, n.y, n.z, p.offset);
+            }
         }
         for (c, p) in self.pvs.iter().enumerate() {
             let ids: Vec<String> = p.iter().map(|o| o.to_string()).collect();
@@ -53,6 +66,7 @@ impl PvsCells {
     pub fn parse(text: &str) -> Result<PvsCells, (usize, String)> {
         let (mut scene, mut hash, mut cells) = (None, None, None);
         let mut boxes: Vec<(u32, Aabb)> = vec![];
+        let mut cuts: Vec<(usize, Plane)> = vec![];
         let mut pvs: Vec<Option<Vec<u32>>> = vec![];
         for (i, raw) in text.lines().enumerate() {
             let line = i + 1;
@@ -97,6 +111,17 @@ impl PvsCells {
                     }
                     boxes.push((c, b));
                 }
+                "cut" => {
+                    let v: Vec<f32> =
+                        rest.iter().filter_map(|w| w.parse().ok()).filter(|x: &f32| x.is_finite()).collect();
+                    if v.len() != 4 || rest.len() != 4 || v[..3].iter().all(|&x| x == 0.0) {
+                        return Err((line, "cut takes a non-zero normal and an offset (four finite numbers)".into()));
+                    }
+                    let Some(k) = boxes.len().checked_sub(1) else {
+                        return Err((line, "'cut' before any 'box'".into()));
+                    };
+                    cuts.push((k, Plane { normal: glam::Vec3::new(v[0], v[1], v[2]), offset: v[3] }));
+                }
                 "pvs" => {
                     let n = count()?;
                     let c = id(rest.first(), n)?;
@@ -124,7 +149,7 @@ impl PvsCells {
         if (0..n as u32).any(|c| boxes.iter().all(|b| b.0 != c)) {
             return Err((0, "a cell has no box".into()));
         }
-        Ok(PvsCells { scene, hash, boxes, pvs })
+        Ok(PvsCells { scene, hash, boxes, cuts, pvs })
     }
 }
 
@@ -141,8 +166,24 @@ mod tests {
                 (0, Aabb { min: Vec3::new(-10.0, 0.0, -10.0), max: Vec3::new(0.0, 5.0, 10.0) }),
                 (1, Aabb { min: Vec3::new(0.0, 0.0, -10.0), max: Vec3::new(10.0, 5.0, 10.0) }),
             ],
+            cuts: vec![],
             pvs: vec![vec![3, 7, 12], vec![]],
         }
+    }
+
+    #[test]
+    fn cut_boxes_round_trip_and_locate_by_their_planes() {
+        let mut c = sample();
+        // Cell 1 becomes the part of the right box below x + z = 5; cell 0 takes the rest.
+        let plane = Plane { normal: Vec3::new(1.0, 0.0, 1.0), offset: 5.0 };
+        c.cuts.push((1, plane));
+        c.boxes.push((0, c.boxes[1].1));
+        c.cuts.push((2, plane.flipped()));
+        assert_eq!(PvsCells::parse(&c.to_text()), Ok(c.clone()));
+        assert_eq!(c.cell_at(Vec3::new(1.0, 1.0, 1.0)), Some(1));
+        assert_eq!(c.cell_at(Vec3::new(8.0, 1.0, 1.0)), Some(0));
+        let bad = c.to_text().replacen("cut 1 0 1 5", "cut 0 0 0 5", 1);
+        assert!(PvsCells::parse(&bad).unwrap_err().1.contains("non-zero normal"));
     }
 
     #[test]

@@ -4,8 +4,10 @@
 //! - [`sampling`] — visibility segments from forward and backward rays (3.2), with empty
 //!   view space detection (fig. 3.2) and the sample distributions of 3.2.1;
 //! - [`render_cost`] — the render cost model c_r = Σ p(V)·r(PVS_V) (eq. 3.1, 3.3.1);
-//! - [`bsp`] — the view space partition (a BSP tree of box cells) and c_r evaluation;
-//! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1);
+//! - [`bsp`] — the view space partition (a BSP tree; box cells, or convex [`polytope`]s
+//!   where geometry-aligned planes cut them) and c_r evaluation;
+//! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1), with
+//!   optional [`geometry_planes`];
 //! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
 //! - [`file`] and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
 //!   [`restricted`] an online algorithm (CHC++) restricted to the PVS (6.2.1);
@@ -22,12 +24,14 @@ pub mod avs;
 pub mod bsp;
 pub mod culler;
 pub mod file;
+pub mod geometry_planes;
 pub mod int_candidates;
 pub mod interleaved;
 pub mod kd;
 pub mod memory;
 pub mod object_space;
 pub mod partition_eval;
+pub mod polytope;
 pub mod ranked;
 pub mod render_cost;
 pub mod restricted;
