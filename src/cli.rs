@@ -283,6 +283,10 @@ pub struct SceneArgs {
     /// Accept scenes above the triangle limit (20M triangles).
     #[arg(long)]
     pub allow_large: bool,
+    /// Rotate the scene by this many degrees about the vertical axis through its centre
+    /// (the office by 30° is the geometry-aligned planes study of fig. 3.11 right).
+    #[arg(long, default_value_t = 0.0)]
+    pub rotate: f32,
 }
 
 /// Scenes larger than this need `--allow-large`.
@@ -290,7 +294,14 @@ pub const TRIANGLE_LIMIT: usize = 20_000_000;
 
 impl SceneArgs {
     pub fn load(&self) -> Result<LoadedScene> {
-        let s = scenes::load(&self.scene, Scale::parse(&self.scale)?, self.seed)?;
+        if !self.rotate.is_finite() {
+            return Err(Error::new(
+                format!("--rotate {}", self.rotate),
+                "the angle must be a finite number of degrees",
+            ));
+        }
+        let mut s = scenes::load(&self.scene, Scale::parse(&self.scale)?, self.seed)?;
+        scenes::rotate(&mut s, self.rotate);
         let n = s.scene.triangle_count();
         if n > TRIANGLE_LIMIT && !self.allow_large {
             return Err(Error::new(

@@ -12,6 +12,7 @@ use vislab_culling::pvs::auto_bsp;
 use vislab_culling::pvs::avm::{self, MergeHistory};
 use vislab_culling::pvs::avs::{self, AvsParams};
 use vislab_culling::pvs::bsp::{ObjectInfo, ViewCells};
+use vislab_culling::pvs::geometry_planes::{self, GeometryPlane};
 use vislab_culling::pvs::kd::{self, KdParams, Order};
 use vislab_culling::pvs::render_cost::RenderCostModel;
 use vislab_culling::pvs::sampling::{Distribution, SceneRays, Segment};
@@ -34,6 +35,8 @@ pub struct ViewCellSetup<'a> {
     pub model: RenderCostModel,
     /// KD-VT's PVS termination threshold (entries).
     pub vt_threshold: usize,
+    /// Geometry-aligned planes AV-S tries per cell (0: axis-aligned planes only).
+    pub geometry_planes: usize,
 }
 
 impl<'a> ViewCellSetup<'a> {
@@ -58,6 +61,7 @@ impl<'a> ViewCellSetup<'a> {
             distribution: Distribution::Mixture,
             model,
             vt_threshold: 50,
+            geometry_planes: 0,
         }
     }
 }
@@ -162,8 +166,13 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
     // AV-S to the elementary count: AV-M merges those; AV-S itself is cut at `cells`.
     progress("avs");
     let t = Instant::now();
-    let avs_params = AvsParams { max_cells: setup.elementary.max(setup.cells), ..AvsParams::default() };
-    let elementary = avs::subdivide(vs, &segments, &objects, model, &avs_params);
+    let avs_params = AvsParams {
+        max_cells: setup.elementary.max(setup.cells),
+        geometry_planes: setup.geometry_planes,
+        ..AvsParams::default()
+    };
+    let planes = scene_planes(setup);
+    let elementary = avs::subdivide_with_planes(vs, &segments, &objects, model, &avs_params, &planes);
     let avs_s = t.elapsed().as_secs_f64();
     progress("avm");
     let t = Instant::now();
@@ -174,8 +183,8 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
         let t = Instant::now();
         let r = match name.as_str() {
             "avs" => {
-                let cut =
-                    avs::subdivide(vs, &segments, &objects, model, &AvsParams { max_cells: setup.cells, ..avs_params });
+                let params = AvsParams { max_cells: setup.cells, ..avs_params };
+                let cut = avs::subdivide_with_planes(vs, &segments, &objects, model, &params, &planes);
                 finish("avs", &cut, t.elapsed().as_secs_f64())
             }
             "avm" => {
@@ -218,6 +227,18 @@ pub fn run(setup: &ViewCellSetup<'_>, progress: &dyn Fn(&str)) -> Result<ViewCel
     }
     Ok(ViewCellRun { results, segments, eval, elementary, history, sampling_s, subdivision_s: avs_s, merging_s: avm_s })
 }
+
+/// The candidates for geometry-aligned planes: the planes with the most polygon area,
+/// none when the setup asks for none.
+fn scene_planes(setup: &ViewCellSetup<'_>) -> Vec<GeometryPlane> {
+    if setup.geometry_planes == 0 {
+        return vec![];
+    }
+    geometry_planes::from_scene(&setup.scene.scene, 0, GEOMETRY_PLANE_POOL)
+}
+
+/// How many of the scene's largest planes AV-S considers at all.
+pub const GEOMETRY_PLANE_POOL: usize = 4096;
 
 /// c_r with `eval` along a construction: the partitions after its first splits, at the
 /// cell counts of the curves.

@@ -40,6 +40,11 @@ pub struct ViewcellsArgs {
     /// volume histogram (fig. 3.10) and merging of a KD-VT subdivision (fig. 3.11 left).
     #[arg(long)]
     pub studies: bool,
+    /// AV-S also tries, per cell, the planes of up to this many of the largest scene
+    /// polygons that cut it (geometry-aligned planes, thesis 3.4.3.1; cells become
+    /// convex polytopes); 0 splits with axis-aligned planes only.
+    #[arg(long, default_value_t = 0)]
+    pub geometry_planes: usize,
     /// Height of the horizontal cut picture above the view space's floor.
     #[arg(long, default_value_t = 1.7)]
     pub cut_height: f32,
@@ -62,6 +67,7 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
         methods: a.methods.clone(),
         distribution,
         vt_threshold: a.vt_threshold,
+        geometry_planes: a.geometry_planes,
         ..ViewCellSetup::new(&s, a.samples, a.eval_samples, a.cells, a.elementary, model)
     };
     crate::viewcells::validate(&setup)?;

@@ -113,6 +113,32 @@ pub fn load(name: &str, scale: Scale, seed: u64) -> Result<LoadedScene> {
     Ok(LoadedScene { scene, scale, seed, paths })
 }
 
+/// Rotates a scene by `degrees` about the vertical axis through the centre of its
+/// bounds: every mesh and every walkthrough (the rotated office of thesis fig. 3.11,
+/// where axis-aligned planes no longer follow the walls). Animations keep their
+/// world-space motion.
+pub fn rotate(s: &mut LoadedScene, degrees: f32) {
+    if degrees == 0.0 {
+        return;
+    }
+    let b = s.scene.bounds(0);
+    let c = Vec3::new(0.5 * (b.min.x + b.max.x), 0.0, 0.5 * (b.min.z + b.max.z));
+    let r = glam::Mat4::from_translation(c)
+        * glam::Mat4::from_rotation_y(degrees.to_radians())
+        * glam::Mat4::from_translation(-c);
+    for o in &mut s.scene.objects {
+        for p in &mut o.mesh.positions {
+            *p = r.transform_point3(*p);
+        }
+        o.local_bounds = o.mesh.bounds();
+    }
+    for path in &mut s.paths {
+        for k in &mut path.keys {
+            (k.eye, k.target) = (r.transform_point3(k.eye), r.transform_point3(k.target));
+        }
+    }
+}
+
 /// Collects objects and materials while a generator runs.
 pub(crate) struct SceneBuilder {
     scene: Scene,

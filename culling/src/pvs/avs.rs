@@ -20,6 +20,7 @@ use super::polytope::{Plane, Polytope};
 use super::ranked::Ranked;
 use super::render_cost::{volume, RenderCostModel};
 use super::sampling::Segment;
+use super::subset::{random, seed_of};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::collections::BinaryHeap;
@@ -34,14 +35,14 @@ pub struct AvsParams {
     pub min_reduction: f64,
     /// … for this many successive splits.
     pub stagnation: usize,
-    /// Candidate planes per axis at most (a deterministic random subset above it).
+    /// Candidate planes per axis at most (a random subset, seeded by the cell, above it).
     pub max_candidates: usize,
     /// Weight of a leaf's absolute render cost in its priority (3.4.3.1: 1%).
     pub absolute_weight: f64,
     /// Stop once the cells and their PVSs need this much memory (the SEQ baseline of 3.5.6).
     pub memory_limit: Option<MemoryLimit>,
-    /// Geometry-aligned planes tried per leaf besides the axis sweeps (the largest
-    /// polygons cutting it); 0 keeps every cell a box.
+    /// Geometry-aligned planes tried per leaf besides the axis sweeps (a random subset,
+    /// seeded by the cell, of the planes that cut it); 0 keeps every cell a box.
     pub geometry_planes: usize,
 }
 
@@ -206,12 +207,18 @@ fn geometry_split(
         return None;
     }
     let polytope = Polytope::from_cuts(&cell.bounds, &cell.cuts)?;
-    let cutting = near.iter().filter_map(|&i| {
-        let plane = ctx.planes[i as usize].plane;
-        let [below, above] = polytope.split(&plane);
-        Some((plane, below?.volume(), above?.volume()))
-    });
-    let evaluated: Vec<(Plane, f64, f64)> = cutting.take(ctx.params.geometry_planes).collect();
+    let cutting: Vec<(Plane, f64, f64)> = near
+        .par_iter()
+        .filter_map(|&i| {
+            let plane = ctx.planes[i as usize].plane;
+            let [below, above] = polytope.split(&plane);
+            Some((plane, below?.volume(), above?.volume()))
+        })
+        .collect();
+    // Above the limit, a random subset seeded by the cell (3.4.3.1).
+    let b = &cell.bounds;
+    let seed = seed_of(&[b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z]);
+    let evaluated = random(&cutting, ctx.params.geometry_planes, seed);
     let splits: Vec<Split> = evaluated
         .par_iter()
         .map(|&(plane, below, above)| {
@@ -265,7 +272,10 @@ fn axis_split(
         candidates.sort_by(f32::total_cmp);
         candidates.dedup();
         if candidates.len() > params.max_candidates {
-            candidates = subset(&candidates, params.max_candidates);
+            // A random subset seeded by the cell and axis (3.4.3.1).
+            let b = &cell.bounds;
+            let seed = seed_of(&[b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z, axis as f32]);
+            candidates = random(&candidates, params.max_candidates, seed);
         }
         // Events: a segment joins the back side where its interval starts, leaves the front
         // side where it ends.
@@ -314,12 +324,6 @@ fn axis_split(
         }
     }
     best
-}
-
-/// `n` evenly spread members of a sorted list (a deterministic stand-in for the random
-/// subset of 3.4.3.1 that keeps results independent of any seed).
-fn subset(sorted: &[f32], n: usize) -> Vec<f32> {
-    (0..n).map(|k| sorted[(k * sorted.len()) / n + sorted.len() / (2 * n)]).collect()
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@
 
 use super::memory::MemoryModel;
 use super::render_cost::RenderCostModel;
+use super::subset::evenly;
 use glam::Vec3;
 use vislab_raster::Aabb;
 
@@ -81,7 +82,7 @@ pub fn view_axis(input: &ViewInput, axis: usize, s: &SweepSettings) -> Option<Ca
         segs.iter().flat_map(|(a, b, _)| [a[axis], b[axis]]).filter(|&x| x > lo && x < hi).collect();
     candidates.sort_by(f32::total_cmp);
     candidates.dedup();
-    let candidates = subset(&candidates, s.max_candidates);
+    let candidates = evenly(&candidates, s.max_candidates);
     let parent_cost: f64 = input.costs.iter().sum();
     let parent_pvs = input.costs.len() as u32;
     let n = input.costs.len();
@@ -205,7 +206,7 @@ pub fn object_axis(input: &ObjectInput, axis: usize, s: &SweepSettings) -> Optio
     sorted.sort_by(|&i, &j| tris[i].0[axis].total_cmp(&tris[j].0[axis]).then(i.cmp(&j)));
     // Cut k puts sorted[..k] below the plane at sorted[k]'s centroid.
     let cuts: Vec<usize> = (1..tris.len()).filter(|&k| tris[sorted[k - 1]].0[axis] < tris[sorted[k]].0[axis]).collect();
-    let cuts = subset(&cuts, s.max_candidates);
+    let cuts = evenly(&cuts, s.max_candidates);
     // Bounds of every prefix and suffix of the sorted triangles.
     let mut suffix = vec![Aabb::EMPTY; tris.len() + 1];
     for k in (0..tris.len()).rev() {
@@ -287,15 +288,6 @@ pub fn object_axis(input: &ObjectInput, axis: usize, s: &SweepSettings) -> Optio
         }
     }
     best
-}
-
-/// At most `n` evenly spread members of a sorted list (a deterministic stand-in for the
-/// random candidate subsets of 3.4.3.1).
-fn subset<T: Copy>(sorted: &[T], n: usize) -> Vec<T> {
-    if sorted.len() <= n || n == 0 {
-        return sorted.to_vec();
-    }
-    (0..n).map(|k| sorted[(k * sorted.len()) / n + sorted.len() / (2 * n)]).collect()
 }
 
 /// The better of per-axis candidates (the first axis wins ties).

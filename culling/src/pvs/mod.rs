@@ -11,6 +11,7 @@
 //! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
 //! - [`file`] and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
 //!   [`restricted`] an online algorithm (CHC++) restricted to the PVS (6.2.1);
+//! - [`subset`] — the candidate subsets above a limit;
 //! - [`kd`] and [`auto_bsp`] — the baselines KD-CASM, KD-LASM, KD-VT and the
 //!   auto-partition BSP (3.4.5.3);
 //! - [`interleaved`] — INT, the interleaved view space ([`view_space`]) and object space
@@ -37,6 +38,7 @@ pub mod render_cost;
 pub mod restricted;
 pub mod sampling;
 pub mod seq;
+pub mod subset;
 pub mod view_space;
 
 /// The unit tests' pseudo-random numbers in [0, 1): a seeded xorshift, so each test's
