@@ -100,7 +100,7 @@ pub fn load_pvs(
         return Err(Error::new(
             path.display().to_string(),
             format!(
-                "view cells of scene {} (hash {:016x}), not of {} (hash {hash:016x}) at this scale and seed",
+                "view cells of scene {} (hash {:016x}), not of {} (hash {hash:016x}) at this scale, seed and rotation",
                 cells.scene, cells.hash, scene.scene.name
             ),
         ));

@@ -42,6 +42,7 @@ pub mod profiles;
 pub mod render;
 pub mod report;
 pub mod report_ao;
+pub mod report_geometry;
 pub mod report_subdivide;
 pub mod report_viewcells;
 pub mod report_wgpu;
@@ -53,6 +54,7 @@ pub mod subdivide_output;
 pub mod trace;
 pub mod viewcells;
 pub mod viewcells_cli;
+pub mod viewcells_geometry;
 pub mod walkthrough;
 
 pub use error::{Error, Result};

@@ -42,7 +42,7 @@ pub fn viewcell_section(out: &OutDir, plan: &ViewCellPlan) -> Result<String> {
         "<h2>View cells from sampled visibility (thesis 3.2–3.4)</h2>\n<p>Visibility segments from a mixture of point-direction, two-point and object-surface samples \
 (empty view space detected by back-face hits), then every method builds the same number of cells; each is judged by the expected render cost c_r (eq. 3.1) with its \
 own PVSs computed from separate evaluation samples. r̄(O, V) = max(a, b·t, c·p) takes a, b, c from the <code>gf8800</code> profile (draw, triangle, fragment costs). \
-Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-aligned polygons).</p>\n",
+Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-aligned polygons), except in the geometry-aligned planes study at the end.</p>\n",
     );
     for (scene, studies) in [("city", true), ("office", false)] {
         let s = scenes::load(scene, plan.scale, 1)?;
@@ -158,5 +158,6 @@ coloured by render cost from blue (cheap) to yellow (expensive), boundaries blac
             plan.cells
         );
     }
+    html += &crate::report_geometry::geometry_section(out, plan, model)?;
     Ok(html)
 }

@@ -242,7 +242,7 @@ pub const GEOMETRY_PLANE_POOL: usize = 4096;
 
 /// c_r with `eval` along a construction: the partitions after its first splits, at the
 /// cell counts of the curves.
-fn prefix_curve(
+pub(crate) fn prefix_curve(
     vc: &ViewCells,
     cells: usize,
     eval: &[vislab_culling::pvs::sampling::Segment],

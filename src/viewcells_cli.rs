@@ -45,6 +45,10 @@ pub struct ViewcellsArgs {
     /// convex polytopes); 0 splits with axis-aligned planes only.
     #[arg(long, default_value_t = 0)]
     pub geometry_planes: usize,
+    /// Also compare AV-S with and without geometry-aligned planes (150 per cell, or
+    /// --geometry-planes): fig. 3.11 right, best on a rotated scene (--rotate 30).
+    #[arg(long)]
+    pub geometry_study: bool,
     /// Height of the horizontal cut picture above the view space's floor.
     #[arg(long, default_value_t = 1.7)]
     pub cut_height: f32,
@@ -78,6 +82,12 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
     if a.studies {
         crate::viewcells::run_studies(&dir, &setup, &run, &|step| bar.set_message(step.to_string()))?;
     }
+    let geometry = if a.geometry_study {
+        bar.set_message("geometry-aligned planes");
+        Some(crate::viewcells_geometry::study(&dir, &setup, &run)?)
+    } else {
+        None
+    };
     bar.finish_and_clear();
     let y = setup.view_space.min.y + a.cut_height;
     let file = crate::viewcells::pvs_cells(&s, &run.elementary, &run.history, a.cells);
@@ -103,6 +113,16 @@ pub fn run(a: &ViewcellsArgs) -> Result<()> {
             r.build_s,
             r.memory_bytes
         );
+    }
+    if let Some(g) = &geometry {
+        for &(n, axis, geo) in &g.points {
+            crate::say!(
+                "geometry study: {n:>6} cells  axis-aligned {axis:10.2} µs  with {} geometry planes {geo:10.2} µs  ratio {:.3}",
+                g.planes,
+                axis / geo
+            );
+        }
+        crate::say!("geometry study: AV-S {:.2} s axis-aligned, {:.2} s with geometry planes", g.axis_s, g.geometry_s);
     }
     crate::say!(
         "wrote summary.json, render_cost.csv, timings.json, charts, cut_avm.png and viewcells.txt (AV-M's cells, for vislab cull --pvs) to {}",

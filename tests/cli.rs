@@ -462,3 +462,83 @@ fn cull_office_with_pvs(cells: &std::path::Path, frames: &str, out: &std::path::
     );
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn geometry_aligned_planes_on_the_rotated_office_write_cut_cells_that_cull_loads() {
+    let dir = temp("geometry");
+    let out = vislab(
+        &[
+            "viewcells",
+            "--scene",
+            "office",
+            "--scale",
+            "tiny",
+            "--rotate",
+            "30",
+            "--samples",
+            "20000",
+            "--eval-samples",
+            "40000",
+            "--cells",
+            "30",
+            "--elementary",
+            "60",
+            "--methods",
+            "avs",
+            "--geometry-planes",
+            "20",
+            "--geometry-study",
+            "--out",
+            dir.to_str().unwrap(),
+            "--force",
+        ],
+        None,
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.join("geometry_planes.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("cells,axis_aligned_us,geometry_aligned_us,ratio"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert!(rows.len() >= 3, "{csv}");
+    for r in &rows {
+        assert!((r[3] - r[1] / r[2]).abs() < 1e-3 * r[3], "{csv}");
+    }
+    let cells = dir.join("viewcells.txt");
+    assert!(std::fs::read_to_string(&cells).unwrap().contains("\ncut "), "oblique cuts in the file");
+    // The file belongs to the rotated office: cull loads it only with the same rotation.
+    let cull = |rotate: &str| {
+        let o = temp("geometry-cull");
+        vislab(
+            &[
+                "cull",
+                "--scene",
+                "office",
+                "--scale",
+                "tiny",
+                "--rotate",
+                rotate,
+                "--path",
+                "orbit",
+                "--frames",
+                "3",
+                "--width",
+                "64",
+                "--height",
+                "48",
+                "--algorithms",
+                "vfc",
+                "--pvs",
+                cells.to_str().unwrap(),
+                "--out",
+                o.to_str().unwrap(),
+                "--force",
+            ],
+            None,
+        )
+    };
+    let same = cull("30");
+    assert!(same.status.success(), "{}", stderr(&same));
+    let other = cull("0");
+    assert_eq!(other.status.code(), Some(2), "{}", stderr(&other));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
