@@ -238,27 +238,7 @@ fn ao_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
 #[test]
 fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     let dir = temp("viewcells");
-    let out = vislab(
-        &[
-            "viewcells",
-            "--scene",
-            "office",
-            "--scale",
-            "tiny",
-            "--samples",
-            "30000",
-            "--eval-samples",
-            "60000",
-            "--cells",
-            "60",
-            "--elementary",
-            "240",
-            "--out",
-            dir.to_str().unwrap(),
-            "--force",
-        ],
-        None,
-    );
+    let out = viewcells_tiny_office(&dir, ["30000", "60000", "60", "240"], &[]);
     assert!(out.status.success(), "{}", stderr(&out));
     for f in ["render_cost.csv", "render_cost.svg", "render_cost_ratio.png", "cut_avm.png"] {
         assert!(dir.join(f).is_file(), "{f} missing");
@@ -434,6 +414,17 @@ fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread
 }
 
 /// Runs VFC and the view cell file's algorithms on the tiny office's orbit into `out`.
+/// `vislab viewcells` on the tiny office with [samples, eval samples, cells, elementary]
+/// and `extra` options, writing to `dir`.
+fn viewcells_tiny_office(dir: &std::path::Path, sizes: [&str; 4], extra: &[&str]) -> Output {
+    let [samples, eval, cells, elementary] = sizes;
+    let mut args =
+        vec!["viewcells", "--scene", "office", "--scale", "tiny", "--samples", samples, "--eval-samples", eval];
+    args.extend(["--cells", cells, "--elementary", elementary, "--out", dir.to_str().unwrap(), "--force"]);
+    args.extend(extra);
+    vislab(&args, None)
+}
+
 fn cull_office_with_pvs(cells: &std::path::Path, frames: &str, out: &std::path::Path) {
     let o = vislab(
         &[
@@ -466,34 +457,8 @@ fn cull_office_with_pvs(cells: &std::path::Path, frames: &str, out: &std::path::
 #[test]
 fn geometry_aligned_planes_on_the_rotated_office_write_cut_cells_that_cull_loads() {
     let dir = temp("geometry");
-    let out = vislab(
-        &[
-            "viewcells",
-            "--scene",
-            "office",
-            "--scale",
-            "tiny",
-            "--rotate",
-            "30",
-            "--samples",
-            "20000",
-            "--eval-samples",
-            "40000",
-            "--cells",
-            "30",
-            "--elementary",
-            "60",
-            "--methods",
-            "avs",
-            "--geometry-planes",
-            "20",
-            "--geometry-study",
-            "--out",
-            dir.to_str().unwrap(),
-            "--force",
-        ],
-        None,
-    );
+    let extra = ["--rotate", "30", "--methods", "avs", "--geometry-planes", "20", "--geometry-study"];
+    let out = viewcells_tiny_office(&dir, ["20000", "40000", "30", "60"], &extra);
     assert!(out.status.success(), "{}", stderr(&out));
     let csv = std::fs::read_to_string(dir.join("geometry_planes.csv")).unwrap();
     let mut lines = csv.lines();

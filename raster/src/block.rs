@@ -43,18 +43,32 @@ pub struct Block {
     pub rows: usize,
 }
 
+/// The scalar twins' walk: every sample of the block, its buffer index, whether it is
+/// inside and its depth, row by row; `visit` returns whether to stop after this row.
 #[inline(always)]
-fn depth_body<const IDS: bool>(b: &Block, depth: &mut [f32], stride: usize, ids: &mut [u32], id: u32) -> SpanCount {
-    let mut c = SpanCount::default();
+fn each_sample(b: &Block, stride: usize, mut visit: impl FnMut(usize, bool, f32), mut stop: impl FnMut() -> bool) {
     let mut row_e = b.edges;
     for r in 0..b.rows {
         let z_row = b.z.row(b.py + r as i32);
         for lane in 0..b.groups * GROUP {
             let e = std::array::from_fn::<i32, 3, _>(|k| row_e[k] + lane as i32 * b.dx[k]);
-            let inside = (e[0] | e[1] | e[2]) >= 0;
             let z = (b.z.a * ((b.px + lane as i32) as f64 + 0.5) + z_row) as f32;
-            let i = r * stride + lane;
-            let pass = inside & (z < depth[i]);
+            visit(r * stride + lane, (e[0] | e[1] | e[2]) >= 0, z);
+        }
+        if stop() {
+            return;
+        }
+        row_e = std::array::from_fn(|k| row_e[k] + b.dy[k]);
+    }
+}
+
+fn depth_body<const IDS: bool>(b: &Block, depth: &mut [f32], stride: usize, ids: &mut [u32], id: u32) -> SpanCount {
+    let mut c = SpanCount::default();
+    each_sample(
+        b,
+        stride,
+        |i, inside, z| {
+            let pass = inside && z < depth[i];
             if pass {
                 depth[i] = z;
                 if IDS {
@@ -63,33 +77,28 @@ fn depth_body<const IDS: bool>(b: &Block, depth: &mut [f32], stride: usize, ids:
             }
             c.covered += inside as u32;
             c.passed += pass as u32;
-        }
-        row_e = std::array::from_fn(|k| row_e[k] + b.dy[k]);
-    }
+        },
+        || false,
+    );
     c
 }
 
 /// With `DEPTH` off, every covered sample counts as passing (the caller knows the
 /// block lies in front of everything in its tile).
-#[inline(always)]
 fn count_body<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
-    let mut c = SpanCount::default();
-    let mut row_e = b.edges;
-    for r in 0..b.rows {
-        let z_row = b.z.row(b.py + r as i32);
-        for lane in 0..b.groups * GROUP {
-            let e = std::array::from_fn::<i32, 3, _>(|k| row_e[k] + lane as i32 * b.dx[k]);
-            let inside = (e[0] | e[1] | e[2]) >= 0;
-            let z = (b.z.a * ((b.px + lane as i32) as f64 + 0.5) + z_row) as f32;
-            c.covered += inside as u32;
-            c.passed += (inside && (!DEPTH || z < depth[r * stride + lane])) as u32;
-        }
-        if any && c.passed > 0 {
-            break;
-        }
-        row_e = std::array::from_fn(|k| row_e[k] + b.dy[k]);
-    }
-    c
+    let c = std::cell::Cell::new(SpanCount::default());
+    each_sample(
+        b,
+        stride,
+        |i, inside, z| {
+            let mut n = c.get();
+            n.covered += inside as u32;
+            n.passed += (inside && (!DEPTH || z < depth[i])) as u32;
+            c.set(n);
+        },
+        || any && c.get().passed > 0,
+    );
+    c.get()
 }
 
 /// The scalar twin of [`depth_block`].
@@ -177,21 +186,17 @@ mod avx2 {
         stride: usize,
         ids: Option<(&mut [u32], u32)>,
     ) -> SpanCount {
-        let mut l = lanes(b);
         let mut c = SpanCount::default();
         let (id, ids) = match ids {
             Some((ids, id)) => (_mm256_castsi256_ps(_mm256_set1_epi32(id as i32)), Some(ids.as_mut_ptr())),
             None => (_mm256_setzero_ps(), None),
         };
-        for r in 0..b.rows {
-            let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
-            let (mut e, mut x) = (l.row_e, l.x0);
-            for g in 0..b.groups {
-                let (outside, z) = group(&e, &x, l.slope, row);
-                advance(&mut e, &mut x, &l);
+        walk(
+            b,
+            |r, g, outside, z| {
                 let inside = !_mm256_movemask_ps(outside) & 0xff;
                 if inside == 0 {
-                    continue;
+                    return;
                 }
                 c.covered += inside.count_ones();
                 let i = r * stride + GROUP * g;
@@ -200,7 +205,7 @@ mod avx2 {
                 let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
                 let n = _mm256_movemask_ps(pass);
                 if n == 0 {
-                    continue;
+                    return;
                 }
                 c.passed += (n as u32).count_ones();
                 _mm256_storeu_ps(p, _mm256_blendv_ps(old, z, pass));
@@ -209,9 +214,9 @@ mod avx2 {
                     let was = _mm256_loadu_ps(q);
                     _mm256_storeu_ps(q, _mm256_blendv_ps(was, id, pass));
                 }
-            }
-            next_row(&mut l);
-        }
+            },
+            || false,
+        );
         c
     }
 
@@ -231,31 +236,44 @@ mod avx2 {
 
     #[inline(always)]
     unsafe fn count<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+        let c = std::cell::Cell::new(SpanCount::default());
+        walk(
+            b,
+            |r, g, outside, z| {
+                let mut n = c.get();
+                n.covered += (!_mm256_movemask_ps(outside) & 0xff).count_ones();
+                if DEPTH {
+                    let old = _mm256_loadu_ps(depth.as_ptr().add(r * stride + GROUP * g));
+                    let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+                    n.passed += (_mm256_movemask_ps(pass) as u32).count_ones();
+                } else {
+                    n.passed = n.covered;
+                }
+                c.set(n);
+            },
+            || any && c.get().passed > 0,
+        );
+        c.get()
+    }
+
+    /// The block's groups row by row: `visit(row, group, outside lanes, depths)`;
+    /// `stop` after each row ends the walk.
+    #[inline(always)]
+    unsafe fn walk(b: &Block, mut visit: impl FnMut(usize, usize, __m256, __m256), mut stop: impl FnMut() -> bool) {
         let mut l = lanes(b);
-        let mut c = SpanCount::default();
         for r in 0..b.rows {
             let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
             let (mut e, mut x) = (l.row_e, l.x0);
             for g in 0..b.groups {
                 let (outside, z) = group(&e, &x, l.slope, row);
                 advance(&mut e, &mut x, &l);
-                c.covered += (!_mm256_movemask_ps(outside) & 0xff).count_ones();
-                if !DEPTH {
-                    continue;
-                }
-                let old = _mm256_loadu_ps(depth.as_ptr().add(r * stride + GROUP * g));
-                let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
-                c.passed += (_mm256_movemask_ps(pass) as u32).count_ones();
+                visit(r, g, outside, z);
             }
-            if !DEPTH {
-                c.passed = c.covered;
-            }
-            if any && c.passed > 0 {
-                break;
+            if stop() {
+                return;
             }
             next_row(&mut l);
         }
-        c
     }
 }
 

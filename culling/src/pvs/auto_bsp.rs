@@ -4,9 +4,9 @@
 //! an axis) are candidates — in the procedural scenes nearly all of them are.
 
 use super::bsp::{ObjectInfo, ViewCells};
+use super::geometry_planes::world_triangles;
 use super::render_cost::RenderCostModel;
 use super::sampling::Segment;
-use glam::Vec3;
 use std::collections::VecDeque;
 use vislab_raster::{Aabb, Scene};
 
@@ -22,19 +22,14 @@ pub struct Polygon {
 /// The axis-aligned triangles of `scene` at `frame`, largest first.
 pub fn polygons(scene: &Scene, frame: u32) -> Vec<Polygon> {
     let mut out = vec![];
-    for o in &scene.objects {
-        let m = o.transform(frame);
-        let p: Vec<Vec3> = o.mesh.positions.iter().map(|&v| m.transform_point3(v)).collect();
-        for t in &o.mesh.triangles {
-            let [Some(a), Some(b), Some(c)] = t.map(|i| p.get(i as usize).copied()) else { continue };
-            let n = (b - a).cross(c - a);
-            let area = 0.5 * n.length();
-            let n = n.normalize_or_zero();
-            let axis = n.abs().max_position();
-            if area > 0.0 && n[axis].abs() > 1.0 - 1e-4 {
-                let bounds = Aabb { min: a.min(b).min(c), max: a.max(b).max(c) };
-                out.push(Polygon { axis, position: (a[axis] + b[axis] + c[axis]) / 3.0, area, bounds });
-            }
+    for [a, b, c] in world_triangles(scene, frame) {
+        let n = (b - a).cross(c - a);
+        let area = 0.5 * n.length();
+        let n = n.normalize_or_zero();
+        let axis = n.abs().max_position();
+        if area > 0.0 && n[axis].abs() > 1.0 - 1e-4 {
+            let bounds = Aabb { min: a.min(b).min(c), max: a.max(b).max(c) };
+            out.push(Polygon { axis, position: (a[axis] + b[axis] + c[axis]) / 3.0, area, bounds });
         }
     }
     out.sort_by(|x, y| y.area.total_cmp(&x.area));

@@ -20,34 +20,25 @@ pub struct GeometryPlane {
 /// Axis-aligned planes are given exactly as [`Plane::axis`], so they keep cells boxes.
 pub fn from_scene(scene: &Scene, frame: u32, limit: usize) -> Vec<GeometryPlane> {
     let mut pooled: HashMap<(i32, i32, i32, i64), GeometryPlane> = HashMap::new();
-    for o in &scene.objects {
-        let m = o.transform(frame);
-        let p: Vec<Vec3> = o.mesh.positions.iter().map(|&v| m.transform_point3(v)).collect();
-        for t in &o.mesh.triangles {
-            let [Some(a), Some(b), Some(c)] = t.map(|i| p.get(i as usize).copied()) else { continue };
-            let n = (b - a).cross(c - a);
-            let area = 0.5 * n.length();
-            if !(area > 0.0 && area.is_finite()) {
-                continue;
-            }
-            let plane = canonical(n.normalize(), a);
-            let bounds = Aabb { min: a.min(b).min(c), max: a.max(b).max(c) };
-            let n = plane.normal;
-            // Quantised: normals within ~1e-4, offsets within a millimetre pool together.
-            let key = (
-                (n.x * 1e4).round() as i32,
-                (n.y * 1e4).round() as i32,
-                (n.z * 1e4).round() as i32,
-                (plane.offset * 1e3).round() as i64,
-            );
-            pooled
-                .entry(key)
-                .and_modify(|g| {
-                    g.area += area;
-                    g.bounds = Aabb { min: g.bounds.min.min(bounds.min), max: g.bounds.max.max(bounds.max) };
-                })
-                .or_insert(GeometryPlane { plane, area, bounds });
+    for [a, b, c] in world_triangles(scene, frame) {
+        let n = (b - a).cross(c - a);
+        let area = 0.5 * n.length();
+        if !(area > 0.0 && area.is_finite()) {
+            continue;
         }
+        let plane = canonical(n.normalize(), a);
+        let bounds = Aabb { min: a.min(b).min(c), max: a.max(b).max(c) };
+        let n = plane.normal;
+        // Quantised: normals within ~1e-4, offsets within a millimetre pool together.
+        let q = |x: f32| (x * 1e4).round() as i32;
+        let key = (q(n.x), q(n.y), q(n.z), (plane.offset * 1e3).round() as i64);
+        pooled
+            .entry(key)
+            .and_modify(|g| {
+                g.area += area;
+                g.bounds = Aabb { min: g.bounds.min.min(bounds.min), max: g.bounds.max.max(bounds.max) };
+            })
+            .or_insert(GeometryPlane { plane, area, bounds });
     }
     let mut out: Vec<GeometryPlane> = pooled.into_values().collect();
     out.sort_by(|x, y| {
@@ -63,6 +54,19 @@ pub fn from_scene(scene: &Scene, frame: u32, limit: usize) -> Vec<GeometryPlane>
     });
     out.truncate(limit);
     out
+}
+
+/// Every triangle of `scene` at `frame` in world space (those with a vertex index out
+/// of range are skipped).
+pub fn world_triangles(scene: &Scene, frame: u32) -> impl Iterator<Item = [Vec3; 3]> + '_ {
+    scene.objects.iter().flat_map(move |o| {
+        let m = o.transform(frame);
+        let p: Vec<Vec3> = o.mesh.positions.iter().map(|&v| m.transform_point3(v)).collect();
+        o.mesh.triangles.iter().filter_map(move |t| {
+            let [Some(a), Some(b), Some(c)] = t.map(|i| p.get(i as usize).copied()) else { return None };
+            Some([a, b, c])
+        })
+    })
 }
 
 /// The plane through `p` with unit normal `n`, oriented so its largest component is
