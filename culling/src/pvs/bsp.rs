@@ -361,8 +361,8 @@ pub fn make_region_cell(
 pub fn regions(cell: &Cell, plane: &Plane) -> [Region; 2] {
     let axis = (0..3).find(|&k| plane.normal[k] == 1.0 && plane.normal.length_squared() == 1.0);
     if let (Some(axis), true) = (axis, cell.cuts.is_empty()) {
-        return [halves(&cell.bounds, axis, plane.offset).0, halves(&cell.bounds, axis, plane.offset).1]
-            .map(|bounds| Region { bounds, cuts: vec![], volume: volume(&bounds) });
+        let (below, above) = halves(&cell.bounds, axis, plane.offset);
+        return [below, above].map(|bounds| Region { bounds, cuts: vec![], volume: volume(&bounds) });
     }
     let parts = Polytope::from_cuts(&cell.bounds, &cell.cuts).map(|p| p.split(plane));
     let [below, above] = parts.unwrap_or([None, None]);
