@@ -198,6 +198,10 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
             "--samples 0: need at least one",
         ),
         (
+            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--rotate", "NaN", "--out", &out],
+            "--rotate NaN: the angle must be a finite number of degrees",
+        ),
+        (
             vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--cells", "0", "--out", &out],
             "--cells 0: need at least one view cell",
         ),
