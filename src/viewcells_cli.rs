@@ -40,9 +40,9 @@ pub struct ViewcellsArgs {
     /// volume histogram (fig. 3.10) and merging of a KD-VT subdivision (fig. 3.11 left).
     #[arg(long)]
     pub studies: bool,
-    /// AV-S also tries, per cell, the planes of up to this many of the largest scene
-    /// polygons that cut it (geometry-aligned planes, thesis 3.4.3.1; cells become
-    /// convex polytopes); 0 splits with axis-aligned planes only.
+    /// AV-S also tries, per cell, up to this many planes of scene polygons that cut it
+    /// (a random subset above that, from the 4096 largest planes; geometry-aligned
+    /// planes, thesis 3.4.3.1; cells become convex polytopes); 0: axis-aligned only.
     #[arg(long, default_value_t = 0)]
     pub geometry_planes: usize,
     /// Also compare AV-S with and without geometry-aligned planes (150 per cell, or
