@@ -135,12 +135,10 @@ struct Tile {
     normal: Vec<Vec3>,
     material: Vec<u32>,
     motion: Vec<Vec3>,
+    /// Work in order: an index into the draw triangles, or a query with [`QUERY_BIT`].
     bin: Vec<u32>,
     /// Whether the tile has work for the next flush.
     queued: bool,
-    /// Copies of the binned triangles in bin order, so a tile reads its work
-    /// sequentially instead of gathering from the frame's triangle arena.
-    bin_tris: Vec<ScreenTri>,
     query_counts: Vec<(u32, Counts)>,
     /// (draw, counts) for runs of triangles of one draw, in bin order.
     draw_counts: Vec<(u32, Counts)>,
@@ -156,8 +154,12 @@ pub struct Rasterizer {
     tiles_x: u32,
     view_proj: Mat4,
     view: Mat4,
-    /// Triangles of query boxes (draws live in the tiles' bins).
+    /// Triangles of query boxes.
     query_tris: Vec<ScreenTri>,
+    /// Triangles drawn since the last flush, which the bins index; binning an index
+    /// rather than a copy keeps the scattered writes to the bins small.
+    draw_tris: Vec<ScreenTri>,
+    /// One per draw triangle for G-buffer frames, else empty.
     shading: Vec<Shading>,
     queries: Vec<Query>,
     /// Queries before this index have results.
@@ -215,7 +217,6 @@ impl Rasterizer {
                     motion: vec![Vec3::ZERO; sized(full)],
                     bin: Vec::new(),
                     queued: false,
-                    bin_tris: Vec::new(),
                     query_counts: Vec::new(),
                     draw_counts: Vec::new(),
                     stats: RasterStats::default(),
@@ -231,6 +232,7 @@ impl Rasterizer {
             view_proj: Mat4::IDENTITY,
             view: Mat4::IDENTITY,
             query_tris: Vec::new(),
+            draw_tris: Vec::new(),
             shading: Vec::new(),
             queries: Vec::new(),
             resolved: 0,
@@ -268,6 +270,7 @@ impl Rasterizer {
         self.view = view;
         self.view_proj = projection * view;
         self.query_tris.clear();
+        self.draw_tris.clear();
         self.shading.clear();
         self.queries.clear();
         self.resolved = 0;
@@ -286,7 +289,6 @@ impl Rasterizer {
             t.material.fill(0);
             t.motion.fill(Vec3::ZERO);
             t.bin.clear();
-            t.bin_tris.clear();
             t.queued = false;
             t.query_counts.clear();
             t.draw_counts.clear();
@@ -346,31 +348,30 @@ impl Rasterizer {
     /// in order, the triangles that reach it, so every tile's bin is the same as binning
     /// one triangle after the other (depth and id draws; the G-buffer keeps `distribute`).
     fn distribute_bands(&mut self, chunks: Vec<SetUp>) {
+        let first = self.draw_tris.len();
+        for out in &chunks {
+            self.draw_tris.extend_from_slice(&out.tris);
+            self.stats += out.stats;
+        }
+        let new = &self.draw_tris[first..];
         let tiles_x = self.tiles_x as usize;
         let rows = self.tiles.len() / tiles_x;
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
         self.tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
             let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
-            for out in &chunks {
-                for st in &out.tris {
-                    let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
-                    if ty1 < row0 || ty0 >= row1 {
-                        continue;
-                    }
-                    let (tx0, tx1) = ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
-                    for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
-                        for tx in tx0..=tx1 {
-                            let t = &mut band[(ty - row0) as usize * tiles_x + tx];
-                            t.bin.push(0);
-                            t.bin_tris.push(*st);
-                        }
+            for (i, st) in new.iter().enumerate() {
+                let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
+                if ty1 < row0 || ty0 >= row1 {
+                    continue;
+                }
+                let (tx0, tx1) = ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
+                for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
+                    for tx in tx0..=tx1 {
+                        band[(ty - row0) as usize * tiles_x + tx].bin.push((first + i) as u32);
                     }
                 }
             }
         });
-        for out in &chunks {
-            self.stats += out.stats;
-        }
         for (i, t) in self.tiles.iter_mut().enumerate() {
             if !t.queued && !t.bin.is_empty() {
                 t.queued = true;
@@ -392,21 +393,14 @@ impl Rasterizer {
     /// Bins set-up triangles into the tiles, in order.
     fn distribute(&mut self, out: &mut SetUp) {
         // Only the G-buffer path has (and reads) per-triangle shading data.
-        let mut shading = out.shading.drain(..);
+        self.shading.append(&mut out.shading);
         for st in out.tris.drain(..) {
-            let index = match shading.next() {
-                Some(s) => {
-                    self.shading.push(s);
-                    self.shading.len() as u32 - 1
-                }
-                None => 0,
-            };
+            let index = self.draw_tris.len() as u32;
             for tile in tiles_of(&st, self.tiles_x) {
                 self.bin(tile, index);
-                self.tiles[tile].bin_tris.push(st);
             }
+            self.draw_tris.push(st);
         }
-        drop(shading);
         self.stats += std::mem::take(&mut out.stats);
     }
 
@@ -503,17 +497,22 @@ impl Rasterizer {
         if self.dirty.is_empty() && self.resolved == self.queries.len() {
             return;
         }
-        let (tris, shading, queries) = (&self.query_tris, &self.shading, &self.queries);
-        let gbuffer = self.channels.gbuffer;
-        let ids = self.channels.ids || gbuffer;
+        let work = Work {
+            query_tris: &self.query_tris,
+            draw_tris: &self.draw_tris,
+            shading: &self.shading,
+            queries: &self.queries,
+            gbuffer: self.channels.gbuffer,
+            ids: self.channels.ids || self.channels.gbuffer,
+        };
         // Tiles run independently, so running a few on this thread gives the same result
         // as spreading many over the pool, without its dispatch cost.
         if self.dirty.len() <= 4 {
             for &i in &self.dirty {
-                self.tiles[i as usize].run(tris, shading, queries, ids, gbuffer);
+                self.tiles[i as usize].run(&work);
             }
         } else {
-            self.tiles.par_iter_mut().filter(|t| t.queued).for_each(|t| t.run(tris, shading, queries, ids, gbuffer));
+            self.tiles.par_iter_mut().filter(|t| t.queued).for_each(|t| t.run(&work));
         }
         let first = self.resolved;
         let mut counts = vec![Counts::default(); self.queries.len() - first];
@@ -531,11 +530,12 @@ impl Rasterizer {
             t.query_counts.clear();
             t.draw_counts.clear();
             t.bin.clear();
-            t.bin_tris.clear();
             t.queued = false;
             self.stats += std::mem::take(&mut t.stats);
         }
         self.dirty.clear();
+        self.draw_tris.clear();
+        self.shading.clear();
         for (q, n) in self.queries[first..].iter_mut().zip(counts) {
             q.counts = n;
             q.result = Some(match q.mode {
@@ -620,7 +620,8 @@ impl Rasterizer {
         let mut uncounted = RasterStats::default();
         let ctx = SetupContext { gbuffer: false, ..self.context(true) };
         let mut poly = std::mem::take(&mut self.scratch.poly);
-        setup_triangle(&ctx, tri, &mut poly, &mut uncounted, |st, _| self.query_tris.push(st));
+        let inside = tri.iter().all(|v| outcode(v.pos) == 0);
+        setup_triangle(&ctx, tri, inside, &mut poly, &mut uncounted, |st, _| self.query_tris.push(st));
         self.scratch.poly = poly;
     }
 }
@@ -757,8 +758,9 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
             out.stats.nan_triangles += 1;
             continue;
         }
+        let codes = t.map(|i| scratch.outcodes[i as usize]);
         // All three corners beyond one frustum plane: no sample can be covered.
-        if t.iter().fold(0x3f, |acc, &i| acc & scratch.outcodes[i as usize]) != 0 {
+        if codes[0] & codes[1] & codes[2] != 0 {
             out.stats.triangles += 1;
             continue;
         }
@@ -777,7 +779,8 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
             dynamic: call.previous.is_some(),
         };
         let (tris, shading) = (&mut out.tris, &mut out.shading);
-        setup_triangle(ctx, tri, &mut scratch.poly, &mut out.stats, |mut st, planes| {
+        let inside = codes[0] | codes[1] | codes[2] == 0;
+        setup_triangle(ctx, tri, inside, &mut scratch.poly, &mut out.stats, |mut st, planes| {
             st.object = call.object;
             st.draw = draw;
             tris.push(st);
@@ -788,10 +791,12 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
     }
 }
 
-/// Clips and sets up one triangle, handing each resulting screen triangle to `emit`.
+/// Clips and sets up one triangle, handing each resulting screen triangle to `emit`;
+/// a triangle known to lie `inside` the view frustum skips the clipper.
 fn setup_triangle(
     ctx: &SetupContext,
     tri: [ClipVertex; 3],
+    inside: bool,
     poly: &mut Vec<ClipVertex>,
     stats: &mut RasterStats,
     mut emit: impl FnMut(ScreenTri, AttrPlanes),
@@ -801,13 +806,17 @@ fn setup_triangle(
         stats.nan_triangles += 1;
         return;
     }
+    let mut setup_one = |v: [&ClipVertex; 3]| match setup(v, ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
+        Ok((st, planes)) => emit(st, planes),
+        Err(Rejected::BackFacing) => stats.culled_triangles += 1,
+        Err(Rejected::Degenerate | Rejected::Offscreen) => {}
+    };
+    if inside {
+        return setup_one([&tri[0], &tri[1], &tri[2]]);
+    }
     clip_triangle(tri, guard(ctx.width, ctx.height), poly);
     for k in 1..poly.len().saturating_sub(1) {
-        match setup([&poly[0], &poly[k], &poly[k + 1]], ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
-            Ok((st, planes)) => emit(st, planes),
-            Err(Rejected::BackFacing) => stats.culled_triangles += 1,
-            Err(Rejected::Degenerate | Rejected::Offscreen) => {}
-        }
+        setup_one([&poly[0], &poly[k], &poly[k + 1]]);
     }
 }
 
@@ -835,14 +844,47 @@ fn tiles_of(t: &ScreenTri, tiles_x: u32) -> impl Iterator<Item = usize> {
 /// outside, so back-face culling leaves the faces toward the eye.
 const BOX_QUADS: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
 
+/// What the tiles of one flush read.
+struct Work<'a> {
+    query_tris: &'a [ScreenTri],
+    draw_tris: &'a [ScreenTri],
+    shading: &'a [Shading],
+    queries: &'a [Query],
+    ids: bool,
+    gbuffer: bool,
+}
+
+/// How many bin entries ahead a tile prefetches its draw triangles: the bins scatter
+/// them over the frame's arena, beyond what the hardware prefetcher predicts.
+const PREFETCH_AHEAD: usize = 8;
+
+/// Asks the cache for the triangle at `t` (a hint; it changes no result).
+#[inline(always)]
+fn prefetch(t: &ScreenTri) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = (t as *const ScreenTri).cast::<i8>();
+        // SAFETY: SSE is part of x86-64; a prefetch of a valid address has no effect but
+        // on the cache. The second line: a triangle spans two 64-byte lines.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+        }
+    }
+}
+
 impl Tile {
-    fn run(&mut self, tris: &[ScreenTri], shading: &[Shading], queries: &[Query], ids: bool, gbuffer: bool) {
+    fn run(&mut self, work: &Work<'_>) {
         let bin = std::mem::take(&mut self.bin);
-        let bin_tris = std::mem::take(&mut self.bin_tris);
-        let mut next_tri = bin_tris.iter();
-        for &item in &bin {
+        for (j, &item) in bin.iter().enumerate() {
+            if let Some(&ahead) = bin.get(j + PREFETCH_AHEAD) {
+                if ahead & QUERY_BIT == 0 {
+                    prefetch(&work.draw_tris[ahead as usize]);
+                }
+            }
             if item & QUERY_BIT != 0 {
-                let q = &queries[(item & !QUERY_BIT) as usize];
+                let q = &work.queries[(item & !QUERY_BIT) as usize];
                 if q.result.is_some() {
                     continue;
                 }
@@ -854,7 +896,7 @@ impl Tile {
                 }
                 let mut n = Counts::default();
                 for i in q.tris.clone() {
-                    let c = self.count(&tris[i as usize], q.mode == QueryMode::Any);
+                    let c = self.count(&work.query_tris[i as usize], q.mode == QueryMode::Any);
                     n.covered += c.covered;
                     n.passed += c.passed;
                     if q.mode == QueryMode::Any && n.passed > 0 {
@@ -864,7 +906,7 @@ impl Tile {
                 self.stats.query_fragments += n.covered;
                 self.query_counts.push((item & !QUERY_BIT, n));
             } else {
-                let Some(t) = next_tri.next() else { break };
+                let t = &work.draw_tris[item as usize];
                 if self.draws_since_refresh >= HIZ_REFRESH {
                     self.refresh_bounds();
                 }
@@ -873,11 +915,10 @@ impl Tile {
                     continue;
                 }
                 self.draws_since_refresh += 1;
-                self.draw(t, shading, item, ids, gbuffer);
+                self.draw(t, work, item);
             }
         }
         self.bin = bin;
-        self.bin_tris = bin_tris;
         // The bound is part of drawing (as a GPU keeps its hierarchical z), done here
         // while the tile is in cache and in parallel, not by the next query.
         self.refresh_bounds();
@@ -924,13 +965,14 @@ impl Tile {
         Some((b, ((y0 - self.y0) * self.w + gx0) as usize))
     }
 
-    fn draw(&mut self, t: &ScreenTri, shading: &[Shading], item: u32, ids: bool, gbuffer: bool) {
+    fn draw(&mut self, t: &ScreenTri, work: &Work<'_>, item: u32) {
         let Some([x0, y0, x1, y1]) = self.span(t) else {
             return;
         };
-        if gbuffer {
-            return self.draw_gbuffer(t, &shading[item as usize], [x0, y0, x1, y1]);
+        if work.gbuffer {
+            return self.draw_gbuffer(t, &work.shading[item as usize], [x0, y0, x1, y1]);
         }
+        let ids = work.ids;
         if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
             let stride = self.w as usize;
             let depth = &mut self.depth[start..];
