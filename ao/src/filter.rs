@@ -17,12 +17,16 @@ pub struct ConvergenceFilter {
 }
 
 impl ConvergenceFilter {
-    /// Filters `ao` given per-pixel convergence; returns the image and the taps read.
-    pub fn apply(&self, g: &GBuffer, ao: &[f32], conv: &[f32]) -> (Vec<f32>, u64) {
-        if self.width < 3 || self.c_adaptive <= 0.0 || conv.iter().all(|&c| c >= self.c_adaptive) {
-            return (ao.to_vec(), 0);
+    /// Filters `ao` given per-pixel convergence; returns the image (`ao` itself where
+    /// nothing needs filtering) and the taps read.
+    pub fn apply(&self, g: &GBuffer, ao: Vec<f32>, conv: &[f32]) -> (Vec<f32>, u64) {
+        if self.width < 3
+            || self.c_adaptive <= 0.0
+            || conv.par_chunks(1 << 14).all(|c| c.iter().all(|&c| c >= self.c_adaptive))
+        {
+            return (ao, 0);
         }
-        let (h, th) = self.pass(g, ao, conv, 1, 0);
+        let (h, th) = self.pass(g, &ao, conv, 1, 0);
         let (v, tv) = self.pass(g, &h, conv, 0, 1);
         (v, th + tv)
     }

@@ -19,6 +19,7 @@ pub mod gbuffer;
 pub mod guard;
 pub mod halton;
 pub mod hbao;
+mod history;
 pub mod kernel;
 pub mod metrics;
 pub mod motion_tiles;

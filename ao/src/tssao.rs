@@ -9,10 +9,10 @@ use crate::estimator::Estimator;
 use crate::filter::ConvergenceFilter;
 use crate::gbuffer::GBuffer;
 use crate::halton::pixel_rotation;
+use crate::history::{lookup8, lookup_scalar, Cell, Lookup, Reprojected, NONE};
 use crate::kernel::{Kernel, Request, Samples, TABLE};
 use crate::motion_tiles::MotionTiles;
-use crate::reproject::{bilinear_taps, locate, same_surface_inv, view_to_previous};
-use glam::Mat4;
+use crate::reproject::view_to_previous;
 use rayon::prelude::*;
 
 /// TSSAO's parameters; the defaults are table 5.1.
@@ -127,34 +127,32 @@ struct History {
     cells: Vec<Cell>,
 }
 
-/// A pixel of the AO buffer, as the refinement pass leaves it.
-#[derive(Clone, Copy, Debug)]
-struct Cell {
-    ao: f32,
-    n: f32,
-    /// 1/depth, 0 for background (no history).
-    inv_depth: f32,
-    index: u32,
-    age: u32,
+/// What refining one pixel gives: its cell, why its history was (not) used, and the
+/// buffer reads it took.
+struct Refined {
+    cell: Cell,
     why: Invalidation,
-    taps: u32,
+    reads: u32,
 }
 
-/// Largest relative depth difference of a tap that may belong to a continuous surface.
-const CONTINUITY: f32 = 0.5;
-
-/// Eq. 5.8 against the old depth interpolated at the reprojected point: 1/d is affine in
-/// screen space on a plane, so its bilinear interpolation over four taps of one surface is
-/// exact there. This keeps grazing surfaces (whose depth changes by more than ε within
-/// half a pixel) valid; at a discontinuity the interpolation fails the test and each tap
-/// is tested alone. Taps more than [`CONTINUITY`] apart from d_new in relative depth never
-/// count as one surface, so a silhouette cannot pass by a coincidental average.
-fn continuous_surface(old: &[Cell; 4], taps: &[(usize, f32); 4], d_new: f32, epsilon: f32) -> bool {
-    if old.iter().any(|c| c.inv_depth <= 0.0) {
-        return false;
+/// The histories of the pixels `run` (at most eight of a row) into `out`: eight at a
+/// time by the vector lookup, fewer one by one.
+fn history(lookup: Option<&Lookup<'_>>, g: &GBuffer, run: std::ops::Range<usize>, out: &mut [Reprojected; 8]) {
+    let Some(l) = lookup else {
+        *out = [NONE; 8];
+        return;
+    };
+    let q: [[f32; 3]; 8] = std::array::from_fn(|k| {
+        let p = (run.start + k).min(run.end - 1);
+        (g.position[p] + g.motion[p]).to_array()
+    });
+    if run.len() == 8 {
+        lookup8(l, &q, out);
+    } else {
+        for (o, &q) in out.iter_mut().zip(&q[..run.len()]) {
+            *o = lookup_scalar(l, q);
+        }
     }
-    let inv: f32 = old.iter().zip(taps).map(|(c, &(_, w))| w * c.inv_depth).sum();
-    same_surface_inv(d_new, inv, epsilon) && old.iter().all(|c| same_surface_inv(d_new, c.inv_depth, CONTINUITY))
 }
 
 /// A bound in pixels on how far from a pixel at depth `d` its samples can land: a point
@@ -190,79 +188,72 @@ impl Tssao {
 
     /// Computes the AO of frame `g` from the history and makes `g` the new history.
     pub fn step(&mut self, g: GBuffer) -> TssaoFrame {
-        let w = g.width as usize;
-        let blank = Cell { ao: 1.0, n: 0.0, inv_depth: 0.0, index: 0, age: 0, why: Invalidation::Offscreen, taps: 0 };
+        let (w, n) = (g.width as usize, g.len());
+        let blank = Refined {
+            cell: Cell { ao: 1.0, n: 0.0, inv_depth: 0.0, index: 0, age: 0 },
+            why: Invalidation::Offscreen,
+            reads: 0,
+        };
         let mut cells = std::mem::take(&mut self.spare);
-        cells.resize(g.len(), blank);
+        cells.resize(n, blank.cell);
+        let (mut raw, mut convergence, mut age) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let mut invalidation = vec![Invalidation::Offscreen; n];
         let to_previous = self.history.as_ref().map(|h| view_to_previous(&h.g, &g));
+        let lookup = self
+            .history
+            .as_ref()
+            .zip(to_previous.as_ref())
+            .map(|(h, m)| Lookup::new(&h.g, &h.cells, m, self.params.depth_epsilon));
         let tiles = MotionTiles::new(&g);
-        cells.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-            for (x, cell) in row.iter_mut().enumerate() {
-                let p = y * w + x;
-                *cell = if g.valid[p] {
-                    self.refine(&g, &tiles, to_previous.as_ref(), p, x as u32, y as u32)
-                } else {
-                    blank
-                };
-            }
-        });
-        let raw: Vec<f32> = cells.par_iter().map(|c| c.ao).collect();
         let n_max = self.params.n_max as f32;
-        let convergence: Vec<f32> = cells.par_iter().map(|c| c.n.min(n_max) / n_max).collect();
+        // One pass writes the AO buffer and every per-pixel output.
+        let reads: u64 = cells
+            .par_chunks_mut(w)
+            .zip(raw.par_chunks_mut(w))
+            .zip(convergence.par_chunks_mut(w))
+            .zip(age.par_chunks_mut(w))
+            .zip(invalidation.par_chunks_mut(w))
+            .enumerate()
+            .map(|(y, ((((cells, raw), conv), age), why))| {
+                let mut reads = 0u64;
+                let mut old = [NONE; 8];
+                for x in 0..cells.len() {
+                    let p = y * w + x;
+                    if x % 8 == 0 {
+                        history(lookup.as_ref(), &g, p..(p + 8).min((y + 1) * w), &mut old);
+                    }
+                    let r = if g.valid[p] {
+                        self.refine(&g, &tiles, &old[x % 8], p, x as u32, y as u32)
+                    } else {
+                        Refined { ..blank }
+                    };
+                    (cells[x], raw[x], why[x]) = (r.cell, r.cell.ao, r.why);
+                    conv[x] = r.cell.n.min(n_max) / n_max;
+                    age[x] = r.cell.age as u32;
+                    reads += r.reads as u64;
+                }
+                reads
+            })
+            .sum();
         let filter = ConvergenceFilter {
             width: self.params.filter_width,
             c_adaptive: self.params.c_adaptive,
             sigma: self.params.filter_sigma * self.params.kernel.radius,
         };
-        let (ao, filter_taps) = filter.apply(&g, &raw, &convergence);
-        let taps = cells.par_iter().map(|c| c.taps as u64).sum::<u64>() + filter_taps;
-        let frame = TssaoFrame {
-            ao,
-            convergence,
-            age: cells.par_iter().map(|c| c.age).collect(),
-            invalidation: cells.par_iter().map(|c| c.why).collect(),
-            taps,
-        };
+        let (ao, filter_taps) = filter.apply(&g, raw, &convergence);
+        let frame = TssaoFrame { ao, convergence, age, invalidation, taps: reads + filter_taps };
         if let Some(old) = self.history.replace(History { g, cells }) {
             self.spare = old.cells;
         }
         frame
     }
 
-    /// Reprojects, refines (eq. 5.5–5.7) and validates one pixel.
-    fn refine(&self, g: &GBuffer, tiles: &MotionTiles, to_previous: Option<&Mat4>, p: usize, x: u32, y: u32) -> Cell {
+    /// Refines (eq. 5.5–5.7) and validates one pixel given its history.
+    #[inline]
+    fn refine(&self, g: &GBuffer, tiles: &MotionTiles, old: &Reprojected, p: usize, x: u32, y: u32) -> Refined {
         let prm = &self.params;
-        let mut reads = 0u32;
-        let (mut old_ao, mut old_n, mut index, mut old_age, mut why) = (1.0, 0.0, 0u32, 0u32, Invalidation::Offscreen);
-        if let (Some(h), Some(m)) = (&self.history, to_previous) {
-            if let Some((ox, oy, d_new)) = locate(&h.g, g, m, p) {
-                reads += 4;
-                let taps = bilinear_taps(&h.g, ox, oy);
-                // Indexed one by one: `taps.map` copies through a slow generic path.
-                let texels = [h.cells[taps[0].0], h.cells[taps[1].0], h.cells[taps[2].0], h.cells[taps[3].0]];
-                let continuous = continuous_surface(&texels, &taps, d_new, prm.depth_epsilon);
-                let (mut sum_ao, mut sum_n, mut sum_w, mut best) = (0.0, 0.0, 0.0, (0.0, 0usize));
-                for (k, &(_, wt)) in taps.iter().enumerate() {
-                    let c = &texels[k];
-                    let same = continuous || same_surface_inv(d_new, c.inv_depth, prm.depth_epsilon);
-                    if wt > 0.0 && c.inv_depth > 0.0 && same {
-                        sum_ao += wt * c.ao;
-                        sum_n += wt * c.n;
-                        sum_w += wt;
-                        if wt > best.0 {
-                            best = (wt, k);
-                        }
-                    }
-                }
-                if sum_w > 0.0 {
-                    (old_ao, old_n) = (sum_ao / sum_w, sum_n / sum_w);
-                    let b = &texels[best.1];
-                    (index, old_age, why) = (b.index, b.age + 1, Invalidation::Valid);
-                } else {
-                    why = Invalidation::Disoccluded;
-                }
-            }
-        }
+        let (old_ao, old_n, index, mut old_age, mut why) = (old.ao, old.n, old.index, old.age, old.why);
+        let mut reads = old.reads;
         let conv = old_n.min(prm.n_max as f32) / prm.n_max as f32;
         let budget = if conv < prm.c_spatial { prm.k1 } else { prm.k2 };
         let count = prm.estimator.contributions_for(budget);
@@ -303,14 +294,13 @@ impl Tssao {
         }
         let kept = if why == Invalidation::Valid || moved { old_n.min(cap as f32) } else { 0.0 };
         let ao = ((kept * old_ao + sum) / (kept + count as f32)).clamp(0.0, 1.0);
-        Cell {
+        let cell = Cell {
             ao,
             n: kept + count as f32,
             inv_depth: g.inv_depth[p],
-            index: ((index as usize + count as usize) % TABLE) as u32,
+            index: ((index as usize + count as usize) % TABLE) as u16,
             age: if why == Invalidation::Valid { old_age } else { 0 },
-            why,
-            taps: reads,
-        }
+        };
+        Refined { cell, why, reads }
     }
 }
