@@ -941,15 +941,17 @@ impl Tile {
         (x0 < x1 && y0 < y1).then_some([x0, y0, x1, y1])
     }
 
-    /// A small triangle's part of this tile as groups aligned to the tile, and the
-    /// buffer index of its first pixel; `None` for large triangles and for tiles whose
-    /// width is no multiple of a group (at the right screen edge), which take the spans.
+    /// A small triangle's part of this tile as groups starting at its left edge (shifted
+    /// left to stay inside the tile), and the buffer index of its first pixel; `None` for
+    /// large triangles and for tiles whose width is no multiple of a group (at the right
+    /// screen edge), which take the spans.
     fn block(&self, t: &ScreenTri, [x0, y0, x1, y1]: [i32; 4]) -> Option<(Block, usize)> {
         let g = GROUP as i32;
         if !t.small || self.w % g != 0 {
             return None;
         }
-        let (gx0, gx1) = ((x0 - self.x0) / g * g, (x1 - self.x0 + g - 1) / g * g);
+        let groups = (x1 - x0 + g - 1) / g;
+        let gx0 = (x0 - self.x0).min(self.w - groups * g);
         let px = self.x0 + gx0;
         let b = Block {
             // In range of i32 for small triangles (see `block`).
@@ -959,7 +961,7 @@ impl Tile {
             z: t.z,
             px,
             py: y0,
-            groups: ((gx1 - gx0) / g) as usize,
+            groups: groups as usize,
             rows: (y1 - y0) as usize,
         };
         Some((b, ((y0 - self.y0) * self.w + gx0) as usize))
