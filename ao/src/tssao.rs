@@ -127,6 +127,15 @@ struct History {
     cells: Vec<Cell>,
 }
 
+/// A pixel's new samples: their sum of contributions, how many, and whether the
+/// neighbourhood moved (eq. 5.9).
+#[derive(Clone, Copy, Debug)]
+struct Sampled {
+    sum: f32,
+    count: u32,
+    moved: bool,
+}
+
 /// What refining one pixel gives: its cell, why its history was (not) used, and the
 /// buffer reads it took.
 struct Refined {
@@ -217,20 +226,22 @@ impl Tssao {
             .map(|(y, ((((cells, raw), conv), age), why))| {
                 let mut reads = 0u64;
                 let mut old = [NONE; 8];
-                for x in 0..cells.len() {
-                    let p = y * w + x;
-                    if x % 8 == 0 {
-                        history(lookup.as_ref(), &g, p..(p + 8).min((y + 1) * w), &mut old);
+                let mut new = [Sampled { sum: 0.0, count: 0, moved: false }; 8];
+                for x0 in (0..w).step_by(8) {
+                    let run = y * w + x0..(y * w + x0 + 8).min((y + 1) * w);
+                    history(lookup.as_ref(), &g, run.clone(), &mut old);
+                    // The run's samples back to back: their memory latencies overlap.
+                    for (k, p) in run.clone().enumerate().filter(|&(_, p)| g.valid[p]) {
+                        new[k] = self.sample(&g, &tiles, &old[k], p, (x0 + k) as u32, y as u32);
                     }
-                    let r = if g.valid[p] {
-                        self.refine(&g, &tiles, &old[x % 8], p, x as u32, y as u32)
-                    } else {
-                        Refined { ..blank }
-                    };
-                    (cells[x], raw[x], why[x]) = (r.cell, r.cell.ao, r.why);
-                    conv[x] = r.cell.n.min(n_max) / n_max;
-                    age[x] = r.cell.age as u32;
-                    reads += r.reads as u64;
+                    for (k, p) in run.enumerate() {
+                        let r = if g.valid[p] { self.refine(&g, &old[k], p, &new[k]) } else { Refined { ..blank } };
+                        let x = x0 + k;
+                        (cells[x], raw[x], why[x]) = (r.cell, r.cell.ao, r.why);
+                        conv[x] = r.cell.n.min(n_max) / n_max;
+                        age[x] = r.cell.age as u32;
+                        reads += r.reads as u64;
+                    }
                 }
                 reads
             })
@@ -248,12 +259,12 @@ impl Tssao {
         frame
     }
 
-    /// Refines (eq. 5.5–5.7) and validates one pixel given its history.
+    /// This frame's samples of one pixel given its history (eq. 5.5), with the
+    /// neighbourhood test of eq. 5.9 on the samples in front of the tangent plane.
     #[inline]
-    fn refine(&self, g: &GBuffer, tiles: &MotionTiles, old: &Reprojected, p: usize, x: u32, y: u32) -> Refined {
+    fn sample(&self, g: &GBuffer, tiles: &MotionTiles, old: &Reprojected, p: usize, x: u32, y: u32) -> Sampled {
         let prm = &self.params;
-        let (old_ao, old_n, index, mut old_age, mut why) = (old.ao, old.n, old.index, old.age, old.why);
-        let mut reads = old.reads;
+        let (old_n, index, why) = (old.n, old.index, old.why);
         let conv = old_n.min(prm.n_max as f32) / prm.n_max as f32;
         let budget = if conv < prm.c_spatial { prm.k1 } else { prm.k2 };
         let count = prm.estimator.contributions_for(budget);
@@ -281,7 +292,16 @@ impl Tssao {
         } else {
             prm.estimator.contribution_sum(g, &prm.kernel, &self.samples, r, &mut |_| {})
         };
-        reads += count * prm.estimator.fetches_per_contribution();
+        Sampled { sum, count, moved }
+    }
+
+    /// Refines (eq. 5.6–5.7) and validates one pixel given its history and samples.
+    #[inline]
+    fn refine(&self, g: &GBuffer, old: &Reprojected, p: usize, new: &Sampled) -> Refined {
+        let prm = &self.params;
+        let (old_ao, old_n, index, mut old_age, mut why) = (old.ao, old.n, old.index, old.age, old.why);
+        let Sampled { sum, count, moved } = *new;
+        let reads = old.reads + count * prm.estimator.fetches_per_contribution();
         // eq. 5.6 with n_t clamped to n_max, lowered for one frame on a moved neighbourhood.
         let cap = match (moved, prm.smooth_invalidation) {
             (false, _) => prm.n_max,
