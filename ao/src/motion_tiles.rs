@@ -34,9 +34,14 @@ impl MotionTiles {
         MotionTiles { tiles_x: tx, tiles_y: ty, sat }
     }
 
+    /// Whether the frame has any moving pixel.
+    pub fn any(&self) -> bool {
+        self.sat.last() != Some(&0)
+    }
+
     /// Whether any moving pixel lies within `reach` pixels (a square) of pixel (x, y).
     pub fn any_near(&self, x: u32, y: u32, reach: f32) -> bool {
-        if self.sat.last() == Some(&0) {
+        if !self.any() {
             return false;
         }
         let span = |c: u32, tiles: u32| {

@@ -97,8 +97,8 @@ impl Pixel {
 pub fn contribution_sum<F: FnMut(usize)>(g: &GBuffer, k: &Kernel, s: &Samples, r: Request, front: &mut F) -> f32 {
     let px = Pixel::new(g, k, &r);
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is present (checked above).
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+        // SAFETY: AVX2 and POPCNT are present (checked above).
         return unsafe { simd::sum(&px, &g.depth, s, r.first, r.count, front) };
     }
     px.sum_scalar(&g.depth, s, r.first, r.count, front)
@@ -176,9 +176,9 @@ pub mod simd {
     /// per-pixel constants stay in registers.
     ///
     /// # Safety
-    /// The CPU must support AVX2 (see [`batch`]).
+    /// The CPU must support AVX2 and POPCNT (see [`batch`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt")]
     pub unsafe fn sum<F: FnMut(usize)>(
         p: &Pixel,
         depth: &[f32],
@@ -187,16 +187,16 @@ pub mod simd {
         count: u32,
         front: &mut F,
     ) -> f32 {
-        // SAFETY: this function runs only with AVX2 present (its contract).
+        // SAFETY: this function runs only with AVX2 and POPCNT present (its contract).
         p.sum_with(depth, s, first, count, front, |i, qs| unsafe { batch(p, depth, s, i, qs) })
     }
 
-    /// Eight samples from slot `i`, with AVX2 when the CPU has it, else the scalar twin.
+    /// Eight samples from slot `i`, with AVX2 and POPCNT when the CPU has them, else the scalar twin.
     #[inline]
     pub fn batch_or_scalar(p: &Pixel, depth: &[f32], s: &Samples, i: usize, qs: &mut [u32; 8]) -> (u32, u8) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is present (checked above).
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+            // SAFETY: AVX2 and POPCNT are present (checked above).
             return unsafe { batch(p, depth, s, i, qs) };
         }
         p.batch_scalar(depth, s, i, qs)
@@ -206,11 +206,11 @@ pub mod simd {
     /// so results are bit-identical.
     ///
     /// # Safety
-    /// The CPU must support AVX2. Memory safety holds for any input: the tables hold
+    /// The CPU must support AVX2 and POPCNT. Memory safety holds for any input: the tables hold
     /// `TABLE + 8` entries and `i < TABLE`; pixel coordinates are clamped to the screen
     /// before the gather, so every gathered index lies inside `depth` (the screen).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt")]
     #[inline]
     pub unsafe fn batch(p: &Pixel, depth: &[f32], s: &Samples, i: usize, qs: &mut [u32; 8]) -> (u32, u8) {
         use std::arch::x86_64::*;

@@ -215,6 +215,7 @@ impl Tssao {
             .map(|(h, m)| Lookup::new(&h.g, &h.cells, m, self.params.depth_epsilon));
         let tiles = MotionTiles::new(&g);
         let n_max = self.params.n_max as f32;
+        let counts = [self.params.k1, self.params.k2].map(|k| self.params.estimator.contributions_for(k));
         // One pass writes the AO buffer and every per-pixel output.
         let reads: u64 = cells
             .par_chunks_mut(w)
@@ -232,7 +233,7 @@ impl Tssao {
                     history(lookup.as_ref(), &g, run.clone(), &mut old);
                     // The run's samples back to back: their memory latencies overlap.
                     for (k, p) in run.clone().enumerate().filter(|&(_, p)| g.valid[p]) {
-                        new[k] = self.sample(&g, &tiles, &old[k], p, (x0 + k) as u32, y as u32);
+                        new[k] = self.sample(&g, &tiles, counts, &old[k], p, (x0 + k) as u32, y as u32);
                     }
                     for (k, p) in run.enumerate() {
                         let r = if g.valid[p] { self.refine(&g, &old[k], p, &new[k]) } else { Refined { ..blank } };
@@ -262,12 +263,22 @@ impl Tssao {
     /// This frame's samples of one pixel given its history (eq. 5.5), with the
     /// neighbourhood test of eq. 5.9 on the samples in front of the tangent plane.
     #[inline]
-    fn sample(&self, g: &GBuffer, tiles: &MotionTiles, old: &Reprojected, p: usize, x: u32, y: u32) -> Sampled {
+    /// `counts`: the contributions k₁ and k₂ buy.
+    #[allow(clippy::too_many_arguments)]
+    fn sample(
+        &self,
+        g: &GBuffer,
+        tiles: &MotionTiles,
+        counts: [u32; 2],
+        old: &Reprojected,
+        p: usize,
+        x: u32,
+        y: u32,
+    ) -> Sampled {
         let prm = &self.params;
         let (old_n, index, why) = (old.n, old.index, old.why);
         let conv = old_n.min(prm.n_max as f32) / prm.n_max as f32;
-        let budget = if conv < prm.c_spatial { prm.k1 } else { prm.k2 };
-        let count = prm.estimator.contributions_for(budget);
+        let count = if conv < prm.c_spatial { counts[0] } else { counts[1] };
         let rotation = if conv > prm.c_rot { 0.0 } else { pixel_rotation(x, y) };
         // eq. 5.9 over the samples in front of the tangent plane.
         let (pos, motion, moving) = (g.position[p], g.motion[p], g.moving[p]);
@@ -275,7 +286,7 @@ impl Tssao {
         // Only a kernel footprint holding moving pixels can fail the test.
         let test = prm.neighbourhood_test
             && why == Invalidation::Valid
-            && (moving || tiles.any_near(x, y, kernel_reach(g, &prm.kernel, g.depth[p])));
+            && (moving || (tiles.any() && tiles.any_near(x, y, kernel_reach(g, &prm.kernel, g.depth[p]))));
         let mut moved = false;
         let mut front = |q: usize| {
             // Two static points keep their distance: only moving ones need the reads.
