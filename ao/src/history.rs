@@ -132,15 +132,16 @@ pub(crate) fn lookup_scalar(l: &Lookup<'_>, q: [f32; 3]) -> Reprojected {
     }
 }
 
-/// The histories of eight points, with AVX2 when the CPU has it, else the scalar twin.
-pub(crate) fn lookup8(l: &Lookup<'_>, q: &[[f32; 3]; 8], out: &mut [Reprojected]) {
+/// The histories of eight points given as x, y and z lanes, with AVX2 when the CPU has
+/// it, else the scalar twin.
+pub(crate) fn lookup8(l: &Lookup<'_>, q: &[[f32; 8]; 3], out: &mut [Reprojected]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present (checked just above).
         return unsafe { avx2::lookup8(l, q, out) };
     }
-    for (o, &q) in out.iter_mut().zip(q) {
-        *o = lookup_scalar(l, q);
+    for (k, o) in out.iter_mut().enumerate().take(8) {
+        *o = lookup_scalar(l, [q[0][k], q[1][k], q[2][k]]);
     }
 }
 
@@ -163,10 +164,10 @@ mod avx2 {
     /// The CPU must support AVX2. Memory safety holds for any input: tap coordinates are
     /// clamped to the previous screen, whose pixel count `cells` holds ([`Lookup::new`]).
     #[target_feature(enable = "avx2")]
-    pub unsafe fn lookup8(l: &Lookup<'_>, q: &[[f32; 3]; 8], out: &mut [Reprojected]) {
+    pub unsafe fn lookup8(l: &Lookup<'_>, q: &[[f32; 8]; 3], out: &mut [Reprojected]) {
         let prev = l.previous;
-        let lane = |k: usize| _mm256_setr_ps(q[0][k], q[1][k], q[2][k], q[3][k], q[4][k], q[5][k], q[6][k], q[7][k]);
-        let (qx, qy, qz) = (lane(0), lane(1), lane(2));
+        let (qx, qy, qz) =
+            (_mm256_loadu_ps(q[0].as_ptr()), _mm256_loadu_ps(q[1].as_ptr()), _mm256_loadu_ps(q[2].as_ptr()));
         let affine = |k: usize| {
             let r = l.rows[k].map(|v| _mm256_set1_ps(v));
             let a = _mm256_add_ps(_mm256_mul_ps(r[0], qx), _mm256_mul_ps(r[1], qy));
@@ -308,13 +309,14 @@ mod tests {
             let m = Mat4::from_rotation_y(0.05 * (next() - 0.5))
                 * Mat4::from_translation(Vec3::new(0.0, 0.0, 0.1 * next()));
             let l = Lookup::new(&g, &cells, &m, 0.02 + 0.1 * next());
-            let q: [[f32; 3]; 8] = std::array::from_fn(|_| {
+            let points: [[f32; 3]; 8] = std::array::from_fn(|_| {
                 let d = if turn % 9 == 0 { -1.0 } else { 2.0 + 4.0 * next() };
                 [(next() - 0.5) * 1.4 * d, (next() - 0.5) * 0.8 * d, -d]
             });
+            let lanes = std::array::from_fn(|c| points.map(|p| p[c]));
             let mut fast = [NONE; 8];
-            lookup8(&l, &q, &mut fast);
-            for (k, &q) in q.iter().enumerate() {
+            lookup8(&l, &lanes, &mut fast);
+            for (k, &q) in points.iter().enumerate() {
                 let slow = lookup_scalar(&l, q);
                 assert_eq!(fast[k], slow, "turn {turn} lane {k}");
                 match slow.why {

@@ -151,17 +151,18 @@ fn history(lookup: Option<&Lookup<'_>>, g: &GBuffer, run: std::ops::Range<usize>
         *out = [NONE; 8];
         return;
     };
-    let q: [[f32; 3]; 8] = std::array::from_fn(|k| {
-        let p = (run.start + k).min(run.end - 1);
-        (g.position[p] + g.motion[p]).to_array()
-    });
-    if run.len() == 8 {
-        lookup8(l, &q, out);
-    } else {
-        for (o, &q) in out.iter_mut().zip(&q[..run.len()]) {
-            *o = lookup_scalar(l, q);
+    if run.len() < 8 {
+        for (o, p) in out.iter_mut().zip(run) {
+            *o = lookup_scalar(l, (g.position[p] + g.motion[p]).to_array());
         }
+        return;
     }
+    let mut q = [[0.0; 8]; 3];
+    for (k, p) in run.enumerate() {
+        let v = g.position[p] + g.motion[p];
+        (q[0][k], q[1][k], q[2][k]) = (v.x, v.y, v.z);
+    }
+    lookup8(l, &q, out);
 }
 
 /// A bound in pixels on how far from a pixel at depth `d` its samples can land: a point
