@@ -2,7 +2,8 @@
 //! G-buffer render) alone, SSAO with 32 samples, and TSSAO once converged (still camera,
 //! frozen scene) and along the walkthrough — at 1024×768,
 //! 800×600 and 800×600 with half-resolution AO, on the cathedral at default scale. Wall
-//! clock, median of several frames (a benchmark, never a test).
+//! clock, median of several frames (a benchmark, never a test); converged TSSAO frames
+//! alternate with SSAO frames, and their ratio is the median of the pairs' ratios.
 
 use crate::ao_experiment::{median, render_frame};
 use crate::scenes::{self, Scale};
@@ -40,17 +41,6 @@ pub fn ao(k2: u32) -> crate::Result<Value> {
         let src: &GBuffer = low.as_ref().unwrap_or(&g);
         let ssao =
             Ssao { estimator: Estimator::Ritschel, kernel: Kernel::default(), samples: 32, blur: Blur::Weak, first: 0 };
-        let mut ssao_ms = vec![];
-        let mut taps = 0;
-        for _ in 0..RUNS {
-            let t = Instant::now();
-            let img = ssao.run(src, &samples);
-            if let Some(low) = &low {
-                std::hint::black_box(resolution::upsample(&img.ao, low, &g, 0.25));
-            }
-            ssao_ms.push(ms(t));
-            taps = img.taps;
-        }
         let unblurred = Ssao { blur: Blur::None, ..ssao };
         let noblur_ms = median((0..RUNS).map(|_| timed(|| drop(unblurred.run(src, &samples)))).collect());
         let params = TssaoParams { k2, ..TssaoParams::default() };
@@ -58,17 +48,28 @@ pub fn ao(k2: u32) -> crate::Result<Value> {
         let mut still = src.clone();
         still.motion.iter_mut().for_each(|m| *m = glam::Vec3::ZERO);
         still.moving.iter_mut().for_each(|m| *m = false);
-        let (tssao_ms, tssao_taps) = converged_tssao(params, &still, low.as_ref().map(|l| (l, &g)));
+        let up = low.as_ref().map(|l| (l, &g));
+        let c = converged(params, &still, up, |input| {
+            let img = ssao.run(input, &samples);
+            if let Some((low, full)) = up {
+                std::hint::black_box(resolution::upsample(&img.ao, low, full, 0.25));
+            }
+            img.taps
+        });
         // The walkthrough: frames after a warm-up, with camera motion and animation.
         let (walk_ms, walk_taps) = walkthrough_tssao(params, &s, &walk, &mut r, &band, half)?;
         let pixels = src.valid.iter().filter(|&&v| v).count().max(1) as f64;
-        let ssao_median = median(ssao_ms);
+        // The ratio of each TSSAO frame to the SSAO frame beside it.
+        let ratio = median(c.tssao_ms.iter().zip(&c.ssao_ms).map(|(t, s)| t / s).collect());
+        let (ssao_median, tssao_ms) = (median(c.ssao_ms), median(c.tssao_ms));
+        let (taps, tssao_taps) = (c.ssao_taps, c.tssao_taps);
         rows.push(json!({
             "resolution": format!("{w}x{h}{}", if half { " halfres" } else { "" }),
             "deferred_ms": median(deferred),
             "ssao32_ms": ssao_median,
             "ssao32_no_blur_ms": noblur_ms,
             "tssao_converged_ms": tssao_ms,
+            "tssao_converged_over_ssao32": ratio,
             "tssao_walkthrough_ms": walk_ms,
             "ssao32_reads_per_pixel": taps as f64 / pixels,
             "tssao_converged_reads_per_pixel": tssao_taps as f64 / pixels,
@@ -123,24 +124,40 @@ fn walkthrough_tssao(
     Ok((median(times), taps))
 }
 
-/// Median ms and buffer reads of TSSAO frames after it converged on a still camera
-/// (upsampled to `up.1` when running at half resolution).
-fn converged_tssao(params: TssaoParams, src: &GBuffer, up: Option<(&GBuffer, &GBuffer)>) -> (f64, u64) {
+/// Frame times (ms) and buffer reads of SSAO and of converged TSSAO.
+struct Converged {
+    ssao_ms: Vec<f64>,
+    tssao_ms: Vec<f64>,
+    ssao_taps: u64,
+    tssao_taps: u64,
+}
+
+/// TSSAO frames after it converged on a still camera (upsampled to `up.1` when running
+/// at half resolution), each next to a frame of `ssao` (which returns its reads), so
+/// both see the same state of this shared machine and their ratio is stable.
+fn converged(
+    params: TssaoParams,
+    src: &GBuffer,
+    up: Option<(&GBuffer, &GBuffer)>,
+    ssao: impl Fn(&GBuffer) -> u64,
+) -> Converged {
     let mut tssao = Tssao::new(params);
     for _ in 0..WARM_UP {
         tssao.step(src.clone());
     }
-    let mut times = vec![];
-    let mut taps = 0;
+    let mut c = Converged { ssao_ms: vec![], tssao_ms: vec![], ssao_taps: 0, tssao_taps: 0 };
     for _ in 0..RUNS {
+        let t = Instant::now();
+        c.ssao_taps = ssao(src);
+        c.ssao_ms.push(ms(t));
         let input = src.clone();
         let t = Instant::now();
         let f = tssao.step(input);
         if let Some((low, full)) = up {
             std::hint::black_box(resolution::upsample(&f.ao, low, full, 0.25));
         }
-        times.push(ms(t));
-        taps = f.taps;
+        c.tssao_ms.push(ms(t));
+        c.tssao_taps = f.taps;
     }
-    (median(times), taps)
+    c
 }
