@@ -620,8 +620,7 @@ impl Rasterizer {
         let mut uncounted = RasterStats::default();
         let ctx = SetupContext { gbuffer: false, ..self.context(true) };
         let mut poly = std::mem::take(&mut self.scratch.poly);
-        let inside = tri.iter().all(|v| outcode(v.pos) == 0);
-        setup_triangle(&ctx, tri, inside, &mut poly, &mut uncounted, |st, _| self.query_tris.push(st));
+        setup_triangle(&ctx, tri, &mut poly, &mut uncounted, |st, _| self.query_tris.push(st));
         self.scratch.poly = poly;
     }
 }
@@ -758,9 +757,8 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
             out.stats.nan_triangles += 1;
             continue;
         }
-        let codes = t.map(|i| scratch.outcodes[i as usize]);
         // All three corners beyond one frustum plane: no sample can be covered.
-        if codes[0] & codes[1] & codes[2] != 0 {
+        if t.iter().fold(0x3f, |acc, &i| acc & scratch.outcodes[i as usize]) != 0 {
             out.stats.triangles += 1;
             continue;
         }
@@ -779,8 +777,7 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
             dynamic: call.previous.is_some(),
         };
         let (tris, shading) = (&mut out.tris, &mut out.shading);
-        let inside = codes[0] | codes[1] | codes[2] == 0;
-        setup_triangle(ctx, tri, inside, &mut scratch.poly, &mut out.stats, |mut st, planes| {
+        setup_triangle(ctx, tri, &mut scratch.poly, &mut out.stats, |mut st, planes| {
             st.object = call.object;
             st.draw = draw;
             tris.push(st);
@@ -791,12 +788,10 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
     }
 }
 
-/// Clips and sets up one triangle, handing each resulting screen triangle to `emit`;
-/// a triangle known to lie `inside` the view frustum skips the clipper.
+/// Clips and sets up one triangle, handing each resulting screen triangle to `emit`.
 fn setup_triangle(
     ctx: &SetupContext,
     tri: [ClipVertex; 3],
-    inside: bool,
     poly: &mut Vec<ClipVertex>,
     stats: &mut RasterStats,
     mut emit: impl FnMut(ScreenTri, AttrPlanes),
@@ -806,17 +801,13 @@ fn setup_triangle(
         stats.nan_triangles += 1;
         return;
     }
-    let mut setup_one = |v: [&ClipVertex; 3]| match setup(v, ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
-        Ok((st, planes)) => emit(st, planes),
-        Err(Rejected::BackFacing) => stats.culled_triangles += 1,
-        Err(Rejected::Degenerate | Rejected::Offscreen) => {}
-    };
-    if inside {
-        return setup_one([&tri[0], &tri[1], &tri[2]]);
-    }
     clip_triangle(tri, guard(ctx.width, ctx.height), poly);
     for k in 1..poly.len().saturating_sub(1) {
-        setup_one([&poly[0], &poly[k], &poly[k + 1]]);
+        match setup([&poly[0], &poly[k], &poly[k + 1]], ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
+            Ok((st, planes)) => emit(st, planes),
+            Err(Rejected::BackFacing) => stats.culled_triangles += 1,
+            Err(Rejected::Degenerate | Rejected::Offscreen) => {}
+        }
     }
 }
 
