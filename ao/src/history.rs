@@ -14,7 +14,7 @@ use glam::{Mat4, Vec3};
 
 /// A pixel of the AO buffer, as the refinement pass leaves it: 16 bytes, so the four
 /// bilinear taps of a reprojection mostly share one or two cache lines. The layout is
-/// fixed because the AVX2 kernel gathers its fields by offset.
+/// fixed because the AVX2 kernel loads cells whole and splits them into fields.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub(crate) struct Cell {
@@ -147,8 +147,9 @@ pub(crate) fn lookup8(l: &Lookup<'_>, q: &[[f32; 8]; 3], out: &mut [Reprojected]
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    //! [`super::lookup_scalar`] on eight lanes: the taps' fields are gathered from the
-    //! cells by byte offset; tests become lane masks, choices blends.
+    //! [`super::lookup_scalar`] on eight lanes: each tap's eight cells are loaded whole
+    //! and transposed into one vector per field (cheaper than a gather per field);
+    //! tests become lane masks, choices blends.
     use super::*;
     use std::arch::x86_64::*;
 
@@ -158,6 +159,26 @@ mod avx2 {
         let diff = _mm256_sub_ps(_mm256_set1_ps(1.0), _mm256_mul_ps(d, inv));
         let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), diff);
         _mm256_cmp_ps::<_CMP_LT_OQ>(abs, epsilon)
+    }
+
+    /// The cells at the eight indices `t` (each below `cells.len()`) as four vectors of
+    /// their fields: ao, n, 1/d and the packed index and age.
+    #[inline(always)]
+    unsafe fn cells8(cells: &[Cell], t: __m256i) -> [__m256; 4] {
+        let mut i = [0u32; 8];
+        _mm256_storeu_si256(i.as_mut_ptr().cast(), t);
+        let base = cells.as_ptr().cast::<f32>();
+        // Lanes k and k + 4 share a register: row k holds cell k low, cell k + 4 high.
+        let row = |k: usize| _mm256_loadu2_m128(base.add(4 * i[k + 4] as usize), base.add(4 * i[k] as usize));
+        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+        let (t0, t1) = (_mm256_unpacklo_ps(r0, r1), _mm256_unpacklo_ps(r2, r3));
+        let (t2, t3) = (_mm256_unpackhi_ps(r0, r1), _mm256_unpackhi_ps(r2, r3));
+        [
+            _mm256_shuffle_ps::<0b01_00_01_00>(t0, t1),
+            _mm256_shuffle_ps::<0b11_10_11_10>(t0, t1),
+            _mm256_shuffle_ps::<0b01_00_01_00>(t2, t3),
+            _mm256_shuffle_ps::<0b11_10_11_10>(t2, t3),
+        ]
     }
 
     /// # Safety
@@ -213,13 +234,10 @@ mod avx2 {
         let stride = _mm256_set1_epi32(prev.width as i32);
         let index = |dx: usize, dy: usize| _mm256_add_epi32(_mm256_mullo_epi32(cy[dy], stride), cx[dx]);
         let taps = [index(0, 0), index(1, 0), index(0, 1), index(1, 1)];
-        // Four 32-bit fields per cell: ao, n, 1/d, and index | age << 16.
-        let base = l.cells.as_ptr().cast::<f32>();
-        let field = |t: __m256i, f: usize| _mm256_i32gather_ps::<4>(base.add(f), _mm256_slli_epi32::<2>(t));
-        let ao = taps.map(|t| field(t, 0));
-        let n = taps.map(|t| field(t, 1));
-        let inv_d = taps.map(|t| field(t, 2));
-        let packed = taps.map(|t| field(t, 3));
+        // A cell is four 32-bit fields (ao, n, 1/d, index | age << 16): each tap's eight
+        // cells are loaded whole and transposed into the fields' lanes.
+        let fields = taps.map(|t| cells8(l.cells, t));
+        let [ao, n, inv_d, packed] = std::array::from_fn(|f| fields.map(|c| c[f]));
         let eps = _mm256_set1_ps(l.epsilon);
         let positive = inv_d.map(|v| _mm256_cmp_ps::<_CMP_GT_OQ>(v, zero));
         let all_set = _mm256_and_ps(_mm256_and_ps(positive[0], positive[1]), _mm256_and_ps(positive[2], positive[3]));
