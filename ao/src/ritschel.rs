@@ -187,7 +187,16 @@ pub mod simd {
         count: u32,
         front: &mut F,
     ) -> f32 {
-        // SAFETY: this function runs only with AVX2 and POPCNT present (its contract).
+        // SAFETY (both calls): this function runs only with AVX2 and POPCNT present (its
+        // contract).
+        if count == 8 {
+            // One batch (TSSAO's k₂ = 8), no loop: its constants need not be hoisted out
+            // of a loop and spilled.
+            let mut qs = [0u32; 8];
+            let (unblocked, mask) = unsafe { batch(p, depth, s, super::slot(first), &mut qs) };
+            super::visit(&qs, mask, front);
+            return unblocked as f32;
+        }
         p.sum_with(depth, s, first, count, front, |i, qs| unsafe { batch(p, depth, s, i, qs) })
     }
 
@@ -313,7 +322,7 @@ mod tests {
         let s = Samples::default();
         let k = Kernel { radius: 0.9, ..Kernel::default() };
         for pixel in (0..g.len()).filter(|&p| g.valid[p]).step_by(11) {
-            for (first, count) in [(0, 32), (8189, 13), (77, 5)] {
+            for (first, count) in [(0, 32), (8189, 13), (77, 5), (8190, 8), (40, 8)] {
                 let r = Request { pixel, first, count, rotation: 1.3 };
                 let (mut a, mut b) = (vec![], vec![]);
                 let fast = contribution_sum(&g, &k, &s, r, &mut |q| a.push(q));
