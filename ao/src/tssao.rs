@@ -263,8 +263,8 @@ impl Tssao {
 
     /// This frame's samples of one pixel given its history (eq. 5.5), with the
     /// neighbourhood test of eq. 5.9 on the samples in front of the tangent plane.
-    #[inline]
     /// `counts`: the contributions k₁ and k₂ buy.
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     fn sample(
         &self,
@@ -284,7 +284,8 @@ impl Tssao {
         // eq. 5.9 over the samples in front of the tangent plane.
         let (pos, motion, moving) = (g.position[p], g.motion[p], g.moving[p]);
         let epsilon = prm.neighbourhood_epsilon * prm.kernel.radius;
-        // Only a kernel footprint holding moving pixels can fail the test.
+        // Only a kernel footprint holding moving pixels can fail the test (asked first
+        // whether anything moves: the reach costs a division).
         let test = prm.neighbourhood_test
             && why == Invalidation::Valid
             && (moving || (tiles.any() && tiles.any_near(x, y, kernel_reach(g, &prm.kernel, g.depth[p]))));
