@@ -121,7 +121,7 @@ fn dynamic_rebuild_keeps_classifications() {
     let static_nodes = h.dynamic_nodes().start;
     let before: Vec<_> = h.nodes[..static_nodes as usize].to_vec();
     // Mark every third dynamic object visible, move the dynamic objects, rebuild.
-    let visible = |o: u32| dynamic[o as usize] && o % 3 == 0;
+    let visible = |o: u32| dynamic[o as usize] && o.is_multiple_of(3);
     let mut s = 77;
     for (i, b) in boxes.iter_mut().enumerate() {
         if dynamic[i] {

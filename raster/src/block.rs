@@ -1,5 +1,5 @@
 //! The inner loop for small triangles: the part of the triangle's bounding box inside a
-//! tile, walked in groups of eight pixels aligned to the tile, with edge functions in
+//! tile, walked in groups of eight pixels from its left edge, with edge functions in
 //! 32-bit lanes, so a group costs a handful of vector instructions and a row only a
 //! few additions (no per-row span estimate).
 //!
@@ -10,8 +10,8 @@
 //!
 //! Depth is the same f64 expression as [`crate::setup::Plane::at`] (multiply, then add,
 //! rounded to f32), so this path, the span kernels and the scalar twins agree bit for
-//! bit. The AVX2 kernels are chosen at run time; the scalar twins are what tests
-//! compare them against.
+//! bit. The vector kernels (AVX-512 for drawing where the CPU has it, else AVX2) are
+//! chosen at run time; the scalar twins are what tests compare each of them against.
 
 use crate::setup::Plane;
 use crate::span::SpanCount;
@@ -277,6 +277,79 @@ mod avx2 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    //! The AVX2 kernel's arithmetic with AVX-512 mask registers: the inside and pass
+    //! masks are compares into mask registers and the writes are masked stores, so a
+    //! group costs the same whether it is empty, partly or fully covered (no branch per
+    //! group, which the edges of a triangle make unpredictable).
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// # Safety
+    /// The CPU must support AVX-512 F, VL and DQ and POPCNT, and `depth` (and `ids`) must
+    /// hold `(rows − 1)·stride + 8·groups` values.
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,popcnt")]
+    pub unsafe fn depth_block(
+        b: &Block,
+        depth: &mut [f32],
+        stride: usize,
+        ids: Option<(&mut [u32], u32)>,
+    ) -> SpanCount {
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut row_e: [__m256i; 3] = std::array::from_fn(|k| {
+            _mm256_add_epi32(_mm256_set1_epi32(b.edges[k]), _mm256_mullo_epi32(lane, _mm256_set1_epi32(b.dx[k])))
+        });
+        let step: [__m256i; 3] = std::array::from_fn(|k| _mm256_set1_epi32(8 * b.dx[k]));
+        let dy: [__m256i; 3] = std::array::from_fn(|k| _mm256_set1_epi32(b.dy[k]));
+        let x = b.px as f64 + 0.5;
+        let x0 = [_mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0), _mm256_setr_pd(x + 4.0, x + 5.0, x + 6.0, x + 7.0)];
+        let (slope, eight) = (_mm256_set1_pd(b.z.a), _mm256_set1_pd(8.0));
+        let (id, ids) = match ids {
+            Some((ids, id)) => (_mm256_set1_epi32(id as i32), ids.as_mut_ptr()),
+            None => (_mm256_setzero_si256(), std::ptr::null_mut()),
+        };
+        let (mut covered, mut passed) = (0u32, 0u32);
+        for r in 0..b.rows {
+            let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
+            let (mut e, mut x) = (row_e, x0);
+            for g in 0..b.groups {
+                let inside =
+                    _mm256_cmpge_epi32_mask(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), _mm256_setzero_si256());
+                let lo = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[0]), row));
+                let hi = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[1]), row));
+                let z = _mm256_set_m128(hi, lo);
+                let i = r * stride + GROUP * g;
+                let p = depth.as_mut_ptr().add(i);
+                let pass = _mm256_mask_cmp_ps_mask(inside, z, _mm256_loadu_ps(p), _CMP_LT_OQ);
+                _mm256_mask_storeu_ps(p, pass, z);
+                if !ids.is_null() {
+                    _mm256_mask_storeu_epi32(ids.add(i).cast(), pass, id);
+                }
+                covered += (inside as u32).count_ones();
+                passed += (pass as u32).count_ones();
+                for k in 0..3 {
+                    e[k] = _mm256_add_epi32(e[k], step[k]);
+                }
+                x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
+            }
+            for k in 0..3 {
+                row_e[k] = _mm256_add_epi32(row_e[k], dy[k]);
+            }
+        }
+        SpanCount { covered, passed }
+    }
+}
+
+/// Whether the AVX-512 kernel can run here.
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("popcnt")
+}
+
 /// The buffer length a block needs.
 fn reach(b: &Block, stride: usize) -> usize {
     if b.rows == 0 || b.groups == 0 {
@@ -295,6 +368,11 @@ fn reach(b: &Block, stride: usize) -> usize {
 pub fn depth_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
     let n = reach(b, stride);
     assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the features are present, checked just above; the lengths were checked above.
+        return unsafe { avx512::depth_block(b, depth, stride, ids) };
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
         // SAFETY: AVX2 and POPCNT are present, checked just above; the lengths were checked above.
@@ -335,6 +413,26 @@ pub fn cover_block(b: &Block, any: bool) -> SpanCount {
 mod tests {
     use super::*;
 
+    type DepthKernel = fn(&Block, &mut [f32], usize, Option<(&mut [u32], u32)>) -> SpanCount;
+
+    /// The depth kernels this CPU runs: the dispatcher and each vector kernel on its own
+    /// (the dispatcher alone would leave the AVX2 kernel untested on an AVX-512 CPU).
+    fn depth_kernels() -> Vec<(&'static str, DepthKernel)> {
+        let mut kernels: Vec<(&'static str, DepthKernel)> = vec![("dispatch", depth_block)];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
+                // SAFETY: the features were checked just above; the test's buffers hold the block.
+                kernels.push(("avx2", |b, d, s, i| unsafe { avx2::depth_block(b, d, s, i) }));
+            }
+            if has_avx512() {
+                // SAFETY: as above.
+                kernels.push(("avx512", |b, d, s, i| unsafe { avx512::depth_block(b, d, s, i) }));
+            }
+        }
+        kernels
+    }
+
     #[test]
     fn vector_kernels_match_their_scalar_twins() {
         let mut seed = 3u64;
@@ -356,11 +454,20 @@ mod tests {
                 rows,
             };
             let base: Vec<f32> = (0..reach(&b, stride)).map(|_| (next() % 1000) as f32 * 1e-3).collect();
-            let (mut a, mut s) = (base.clone(), base.clone());
-            let (mut ia, mut is) = (vec![7u32; base.len()], vec![7u32; base.len()]);
-            let ra = depth_block(&b, &mut a, stride, Some((&mut ia, 3)));
+            let (mut s, mut is) = (base.clone(), vec![7u32; base.len()]);
             let rs = depth_block_scalar(&b, &mut s, stride, Some((&mut is, 3)));
-            assert_eq!((ra, &a, &ia), (rs, &s, &is), "case {case}");
+            for (name, kernel) in depth_kernels() {
+                let (mut a, mut ia) = (base.clone(), vec![7u32; base.len()]);
+                let ra = kernel(&b, &mut a, stride, Some((&mut ia, 3)));
+                assert_eq!((ra, &a, &ia), (rs, &s, &is), "{name}, case {case}");
+                // Its own depths again: the LESS test passes none.
+                assert_eq!(kernel(&b, &mut a, stride, None).passed, 0, "{name} redrawn, case {case}");
+                assert_eq!(&a, &s, "{name} redrawn, case {case}");
+                let mut a = base.clone();
+                assert_eq!(kernel(&b, &mut a, stride, None), rs, "{name} without ids, case {case}");
+                assert_eq!(&a, &s, "{name} without ids, case {case}");
+            }
+            let ra = rs;
             for any in [false, true] {
                 assert_eq!(
                     count_block(&b, &base, stride, any),
