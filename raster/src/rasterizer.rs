@@ -114,6 +114,21 @@ struct Query {
     counts: Counts,
 }
 
+/// One entry of a tile's bin: an index into the draw triangles, or a query with
+/// [`QUERY_BIT`], with its nearest depth, so hierarchical z rejects it without reading
+/// the triangle (scattered over the frame's arena, a likely cache miss).
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    item: u32,
+    z_min: f32,
+}
+
+impl Item {
+    fn draw(index: u32, t: &ScreenTri) -> Item {
+        Item { item: index, z_min: t.z_min }
+    }
+}
+
 /// One tile's buffers.
 #[derive(Clone, Debug)]
 struct Tile {
@@ -135,8 +150,8 @@ struct Tile {
     normal: Vec<Vec3>,
     material: Vec<u32>,
     motion: Vec<Vec3>,
-    /// Work in order: an index into the draw triangles, or a query with [`QUERY_BIT`].
-    bin: Vec<u32>,
+    /// Work in order.
+    bin: Vec<Item>,
     /// Whether the tile has work for the next flush.
     queued: bool,
     query_counts: Vec<(u32, Counts)>,
@@ -169,7 +184,6 @@ pub struct Rasterizer {
     draws: Vec<Counts>,
     stats: RasterStats,
     scratch: SetupScratch,
-    set_up: SetUp,
 }
 
 /// A finished frame's buffers, row-major from the top-left pixel.
@@ -240,7 +254,6 @@ impl Rasterizer {
             draws: Vec::new(),
             stats: RasterStats::default(),
             scratch: SetupScratch::default(),
-            set_up: SetUp::default(),
         }
     }
 
@@ -310,10 +323,18 @@ impl Rasterizer {
         let draw = DrawId(self.draws.len() as u32);
         self.draws.push(Counts::default());
         let call = DrawCall { mesh, model: *model, previous: previous_model.copied(), object, material };
-        let mut out = std::mem::take(&mut self.set_up);
-        setup_draw(&self.context(cull_back), &call, draw.0, &mut self.scratch, &mut out);
-        self.distribute(&mut out);
-        self.set_up = out;
+        let ctx = self.context(cull_back);
+        // Set up straight into the frame's arena and bin each chunk while it is in cache.
+        let mut out = SetUp {
+            tris: std::mem::take(&mut self.draw_tris),
+            shading: std::mem::take(&mut self.shading),
+            stats: RasterStats::default(),
+        };
+        let mut bins = Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x };
+        setup_draw(&ctx, &call, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first));
+        self.draw_tris = out.tris;
+        self.shading = out.shading;
+        self.stats += out.stats;
         draw
     }
 
@@ -329,7 +350,7 @@ impl Rasterizer {
             .map(|(c, chunk)| {
                 let (mut scratch, mut out) = (SetupScratch::default(), SetUp::default());
                 for (i, call) in chunk.iter().enumerate() {
-                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, &mut scratch, &mut out);
+                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, &mut scratch, &mut out, |_, _| {});
                 }
                 out
             })
@@ -367,7 +388,7 @@ impl Rasterizer {
                 let (tx0, tx1) = ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
                 for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
                     for tx in tx0..=tx1 {
-                        band[(ty - row0) as usize * tiles_x + tx].bin.push((first + i) as u32);
+                        band[(ty - row0) as usize * tiles_x + tx].bin.push(Item::draw((first + i) as u32, st));
                     }
                 }
             }
@@ -390,17 +411,14 @@ impl Rasterizer {
         }
     }
 
-    /// Bins set-up triangles into the tiles, in order.
+    /// Appends set-up triangles to the frame's arena and bins them into the tiles, in order.
     fn distribute(&mut self, out: &mut SetUp) {
         // Only the G-buffer path has (and reads) per-triangle shading data.
         self.shading.append(&mut out.shading);
-        for st in out.tris.drain(..) {
-            let index = self.draw_tris.len() as u32;
-            for tile in tiles_of(&st, self.tiles_x) {
-                self.bin(tile, index);
-            }
-            self.draw_tris.push(st);
-        }
+        let first = self.draw_tris.len();
+        self.draw_tris.append(&mut out.tris);
+        let mut bins = Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x };
+        bins.add(&self.draw_tris, first);
         self.stats += std::mem::take(&mut out.stats);
     }
 
@@ -443,8 +461,8 @@ impl Rasterizer {
         for i in tris.clone() {
             for tile in tiles_of(&self.query_tris[i as usize], self.tiles_x) {
                 // A tile gets the query once, however many of its triangles touch it.
-                if self.tiles[tile].bin.last() != Some(&(QUERY_BIT | id)) {
-                    self.bin(tile, QUERY_BIT | id);
+                if self.tiles[tile].bin.last().map(|b| b.item) != Some(QUERY_BIT | id) {
+                    self.bin(tile, Item { item: QUERY_BIT | id, z_min });
                 }
             }
         }
@@ -606,13 +624,8 @@ impl Rasterizer {
     }
 
     /// Appends work to a tile's bin, remembering the tile for the next flush.
-    fn bin(&mut self, tile: usize, item: u32) {
-        let t = &mut self.tiles[tile];
-        if !t.queued {
-            t.queued = true;
-            self.dirty.push(tile as u32);
-        }
-        t.bin.push(item);
+    fn bin(&mut self, tile: usize, item: Item) {
+        Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x }.push(tile, item);
     }
 
     fn push_query_triangle(&mut self, tri: [ClipVertex; 3]) {
@@ -700,6 +713,45 @@ impl Iterator for Rows<'_> {
     }
 }
 
+/// Triangles of a mesh set up between two binnings: small enough that the new part of
+/// the arena is still in cache when it is binned.
+const SETUP_CHUNK: usize = 256;
+
+/// The tiles' bins, as binning writes them.
+struct Bins<'a> {
+    tiles: &'a mut [Tile],
+    dirty: &'a mut Vec<u32>,
+    tiles_x: u32,
+}
+
+impl Bins<'_> {
+    /// Appends work to a tile's bin, remembering the tile for the next flush.
+    #[inline]
+    fn push(&mut self, tile: usize, item: Item) {
+        let t = &mut self.tiles[tile];
+        if !t.queued {
+            t.queued = true;
+            self.dirty.push(tile as u32);
+        }
+        t.bin.push(item);
+    }
+
+    /// Bins `tris[first..]` (indices into the frame's arena) into every tile their
+    /// bounding boxes touch.
+    fn add(&mut self, tris: &[ScreenTri], first: usize) {
+        for (i, st) in tris.iter().enumerate().skip(first) {
+            let [x0, y0, x1, y1] = st.bbox;
+            let (tx0, ty0) = (x0 as u32 / TILE, y0 as u32 / TILE);
+            let (tx1, ty1) = ((x1 as u32 - 1) / TILE, (y1 as u32 - 1) / TILE);
+            for ty in ty0..=ty1 {
+                for tx in tx0..=tx1 {
+                    self.push((ty * self.tiles_x + tx) as usize, Item::draw(i as u32, st));
+                }
+            }
+        }
+    }
+}
+
 /// One draw call for [`Rasterizer::draw_many`].
 #[derive(Clone, Copy, Debug)]
 pub struct DrawCall<'a> {
@@ -739,7 +791,16 @@ struct SetUp {
 }
 
 /// Transforms a draw call's vertices and sets up its triangles into `out`.
-fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut SetupScratch, out: &mut SetUp) {
+/// `on_chunk(tris, first)` is called whenever triangles from `first` on are new (every
+/// [`SETUP_CHUNK`] of the mesh's triangles and at the end).
+fn setup_draw(
+    ctx: &SetupContext,
+    call: &DrawCall<'_>,
+    draw: u32,
+    scratch: &mut SetupScratch,
+    out: &mut SetUp,
+    mut on_chunk: impl FnMut(&[ScreenTri], usize),
+) {
     let (mesh, model) = (call.mesh, call.model);
     let mvp = ctx.view_proj * model;
     scratch.verts.clear();
@@ -752,7 +813,12 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
     }));
     scratch.outcodes.clear();
     scratch.outcodes.extend(scratch.verts.iter().map(|v| outcode(v.pos)));
-    for t in &mesh.triangles {
+    let mut first = out.tris.len();
+    for (n, t) in mesh.triangles.iter().enumerate() {
+        if n % SETUP_CHUNK == 0 && out.tris.len() > first {
+            on_chunk(&out.tris, first);
+            first = out.tris.len();
+        }
         if t.iter().any(|&i| i as usize >= scratch.verts.len()) {
             out.stats.nan_triangles += 1;
             continue;
@@ -785,6 +851,9 @@ fn setup_draw(ctx: &SetupContext, call: &DrawCall<'_>, draw: u32, scratch: &mut 
                 shading.push(Shading { planes, ..shade });
             }
         });
+    }
+    if out.tris.len() > first {
+        on_chunk(&out.tris, first);
     }
 }
 
@@ -868,10 +937,11 @@ fn prefetch(t: &ScreenTri) {
 impl Tile {
     fn run(&mut self, work: &Work<'_>) {
         let bin = std::mem::take(&mut self.bin);
-        for (j, &item) in bin.iter().enumerate() {
-            if let Some(&ahead) = bin.get(j + PREFETCH_AHEAD) {
-                if ahead & QUERY_BIT == 0 {
-                    prefetch(&work.draw_tris[ahead as usize]);
+        for (j, &Item { item, z_min }) in bin.iter().enumerate() {
+            if let Some(ahead) = bin.get(j + PREFETCH_AHEAD) {
+                // One hidden by the bound as it is now will be hidden when it comes.
+                if ahead.item & QUERY_BIT == 0 && ahead.z_min < self.z_max {
+                    prefetch(&work.draw_tris[ahead.item as usize]);
                 }
             }
             if item & QUERY_BIT != 0 {
@@ -897,16 +967,15 @@ impl Tile {
                 self.stats.query_fragments += n.covered;
                 self.query_counts.push((item & !QUERY_BIT, n));
             } else {
-                let t = &work.draw_tris[item as usize];
                 if self.draws_since_refresh >= HIZ_REFRESH {
                     self.refresh_bounds();
                 }
-                if t.z_min >= self.z_max {
+                if z_min >= self.z_max {
                     self.stats.hiz_rejects += 1;
                     continue;
                 }
                 self.draws_since_refresh += 1;
-                self.draw(t, work, item);
+                self.draw(&work.draw_tris[item as usize], work, item);
             }
         }
         self.bin = bin;
