@@ -717,6 +717,9 @@ impl Iterator for Rows<'_> {
 /// the arena is still in cache when it is binned.
 const SETUP_CHUNK: usize = 256;
 
+/// Vertices transformed at a time (see `setup_draw`).
+const VERTEX_CHUNK: usize = 1024;
+
 /// The tiles' bins, as binning writes them.
 struct Bins<'a> {
     tiles: &'a mut [Tile],
@@ -804,24 +807,31 @@ fn setup_draw(
     let (mesh, model) = (call.mesh, call.model);
     let mvp = ctx.view_proj * model;
     scratch.verts.clear();
-    scratch.verts.extend(mesh.positions.iter().map(|&p| {
-        let motion = match call.previous {
-            Some(prev) if ctx.gbuffer => prev.transform_point3(p) - model.transform_point3(p),
-            _ => Vec3::ZERO,
-        };
-        ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
-    }));
     scratch.outcodes.clear();
-    scratch.outcodes.extend(scratch.verts.iter().map(|v| outcode(v.pos)));
     let mut first = out.tris.len();
     for (n, t) in mesh.triangles.iter().enumerate() {
         if n % SETUP_CHUNK == 0 && out.tris.len() > first {
             on_chunk(&out.tris, first);
             first = out.tris.len();
         }
-        if t.iter().any(|&i| i as usize >= scratch.verts.len()) {
+        let top = t[0].max(t[1]).max(t[2]) as usize;
+        if top >= mesh.positions.len() {
             out.stats.nan_triangles += 1;
             continue;
+        }
+        // Vertices are transformed as the triangles first reach them, a chunk at a time,
+        // so that with the usual ascending indices they are still in cache when used.
+        if top >= scratch.verts.len() {
+            let end = (top + 1).next_multiple_of(VERTEX_CHUNK).min(mesh.positions.len());
+            let start = scratch.verts.len();
+            scratch.verts.extend(mesh.positions[start..end].iter().map(|&p| {
+                let motion = match call.previous {
+                    Some(prev) if ctx.gbuffer => prev.transform_point3(p) - model.transform_point3(p),
+                    _ => Vec3::ZERO,
+                };
+                ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
+            }));
+            scratch.outcodes.extend(scratch.verts[start..].iter().map(|v| outcode(v.pos)));
         }
         // All three corners beyond one frustum plane: no sample can be covered.
         if t.iter().fold(0x3f, |acc, &i| acc & scratch.outcodes[i as usize]) != 0 {
