@@ -35,12 +35,31 @@ impl Plane {
     pub fn row(&self, py: i32) -> f64 {
         self.b * (py as f64 + 0.5) + self.c
     }
+}
 
-    fn through(x: [f64; 3], y: [f64; 3], v: [f64; 3]) -> Plane {
-        let det = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-        let a = ((v[1] - v[0]) * (y[2] - y[0]) - (v[2] - v[0]) * (y[1] - y[0])) / det;
-        let b = ((x[1] - x[0]) * (v[2] - v[0]) - (x[2] - x[0]) * (v[1] - v[0])) / det;
-        Plane { a, b, c: v[0] - a * x[0] - b * y[0] }
+/// The planes through a triangle's three screen positions: the inverse determinant is
+/// computed once and shared by every attribute's plane.
+struct Planes {
+    x0: f64,
+    y0: f64,
+    d1: (f64, f64),
+    d2: (f64, f64),
+    inv_det: f64,
+}
+
+impl Planes {
+    fn new(x: [f64; 3], y: [f64; 3]) -> Planes {
+        let (d1, d2) = ((x[1] - x[0], y[1] - y[0]), (x[2] - x[0], y[2] - y[0]));
+        Planes { x0: x[0], y0: y[0], d1, d2, inv_det: 1.0 / (d1.0 * d2.1 - d2.0 * d1.1) }
+    }
+
+    /// The plane taking the values `v` at the three positions.
+    #[inline(always)]
+    fn plane(&self, v: [f64; 3]) -> Plane {
+        let (v1, v2) = (v[1] - v[0], v[2] - v[0]);
+        let a = (v1 * self.d2.1 - v2 * self.d1.1) * self.inv_det;
+        let b = (self.d1.0 * v2 - self.d2.0 * v1) * self.inv_det;
+        Plane { a, b, c: v[0] - a * self.x0 - b * self.y0 }
     }
 }
 
@@ -148,45 +167,47 @@ pub fn setup(
         return Err(Rejected::BackFacing);
     }
     // Order the vertices so the inside is where all edge functions are positive.
-    let order = if area < 0 { [0, 1, 2] } else { [0, 2, 1] };
-    let (x, y) = (order.map(|i| fx[i]), order.map(|i| fy[i]));
-    let edges = [(0, 1), (1, 2), (2, 0)].map(|(i, j)| {
+    let (i1, i2) = if area < 0 { (1, 2) } else { (2, 1) };
+    let (x, y) = ([fx[0], fx[i1], fx[i2]], [fy[0], fy[i1], fy[i2]]);
+    let edge = |i: usize, j: usize| {
         let a = y[j] - y[i];
         let b = x[i] - x[j];
         let top_left = a < 0 || (a == 0 && b > 0);
         let c = -a * x[i] - b * y[i] - if top_left { 0 } else { 1 };
         Edge { a, b, c }
-    });
-    let min_x = (x[0].min(x[1]).min(x[2]) - HALF + ONE - 1) >> SUBPIXEL_BITS;
-    let min_y = (y[0].min(y[1]).min(y[2]) - HALF + ONE - 1) >> SUBPIXEL_BITS;
-    let max_x = ((x[0].max(x[1]).max(x[2]) - HALF) >> SUBPIXEL_BITS) + 1;
-    let max_y = ((y[0].max(y[1]).max(y[2]) - HALF) >> SUBPIXEL_BITS) + 1;
+    };
+    let edges = [edge(0, 1), edge(1, 2), edge(2, 0)];
+    let (lo_x, hi_x) = (x[0].min(x[1]).min(x[2]), x[0].max(x[1]).max(x[2]));
+    let (lo_y, hi_y) = (y[0].min(y[1]).min(y[2]), y[0].max(y[1]).max(y[2]));
+    let min_x = (lo_x - HALF + ONE - 1) >> SUBPIXEL_BITS;
+    let min_y = (lo_y - HALF + ONE - 1) >> SUBPIXEL_BITS;
+    let max_x = ((hi_x - HALF) >> SUBPIXEL_BITS) + 1;
+    let max_y = ((hi_y - HALF) >> SUBPIXEL_BITS) + 1;
     let bbox =
         [min_x.max(0) as i32, min_y.max(0) as i32, max_x.min(width as i64) as i32, max_y.min(height as i64) as i32];
     if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
         return Err(Rejected::Offscreen);
     }
-    let extent = |v: [i64; 3]| v[0].max(v[1]).max(v[2]) - v[0].min(v[1]).min(v[2]);
-    let small = crate::block::is_small(extent(x), extent(y), SUBPIXEL_BITS);
-    let px = fx.map(|v| v as f64 / ONE as f64);
-    let py = fy.map(|v| v as f64 / ONE as f64);
-    let z_plane = Plane::through(px, py, z);
+    let small = crate::block::is_small(hi_x - lo_x, hi_y - lo_y, SUBPIXEL_BITS);
+    let to_pixels = 1.0 / ONE as f64;
+    let through = Planes::new(
+        [fx[0] as f64 * to_pixels, fx[1] as f64 * to_pixels, fx[2] as f64 * to_pixels],
+        [fy[0] as f64 * to_pixels, fy[1] as f64 * to_pixels, fy[2] as f64 * to_pixels],
+    );
     let tri = ScreenTri {
         edges,
         bbox,
-        z: z_plane,
+        z: through.plane(z),
         z_min: z[0].min(z[1]).min(z[2]) as f32,
         object: u32::MAX,
         draw: u32::MAX,
         small,
     };
     let planes = if attrs {
-        let inv_w = [0, 1, 2].map(|i| 1.0 / v[i].pos.w as f64);
+        let inv_w = [1.0 / v[0].pos.w as f64, 1.0 / v[1].pos.w as f64, 1.0 / v[2].pos.w as f64];
         AttrPlanes {
-            inv_w: Plane::through(px, py, inv_w),
-            motion_w: std::array::from_fn(|k| {
-                Plane::through(px, py, [0, 1, 2].map(|i| v[i].attr[k] as f64 * inv_w[i]))
-            }),
+            inv_w: through.plane(inv_w),
+            motion_w: std::array::from_fn(|k| through.plane([0, 1, 2].map(|i| v[i].attr[k] as f64 * inv_w[i]))),
         }
     } else {
         AttrPlanes::default()
