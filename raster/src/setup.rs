@@ -172,8 +172,10 @@ pub fn setup(
     let edge = |i: usize, j: usize| {
         let a = y[j] - y[i];
         let b = x[i] - x[j];
-        let top_left = a < 0 || (a == 0 && b > 0);
-        let c = -a * x[i] - b * y[i] - if top_left { 0 } else { 1 };
+        // Bitwise, not short-circuit: the sign of `a` is a coin toss, a branch on it
+        // mispredicts half the time.
+        let top_left = (a < 0) | ((a == 0) & (b > 0));
+        let c = -a * x[i] - b * y[i] - (!top_left) as i64;
         Edge { a, b, c }
     };
     let edges = [edge(0, 1), edge(1, 2), edge(2, 0)];
