@@ -109,6 +109,30 @@ pub fn depth_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Opti
     }
 }
 
+/// The scalar twin of [`fill_block`]: every covered sample is written.
+pub fn fill_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+    let (mut ids, id) = match ids {
+        Some((ids, id)) => (Some(ids), id),
+        None => (None, 0),
+    };
+    let mut covered = 0;
+    each_sample(
+        b,
+        stride,
+        |i, inside, z| {
+            if inside {
+                depth[i] = z;
+                if let Some(ids) = ids.as_deref_mut() {
+                    ids[i] = id;
+                }
+                covered += 1;
+            }
+        },
+        || false,
+    );
+    SpanCount { covered, passed: covered }
+}
+
 /// The scalar twin of [`count_block`].
 pub fn count_block_scalar(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
     count_body::<true>(b, depth, stride, any)
@@ -296,6 +320,24 @@ mod avx512 {
         stride: usize,
         ids: Option<(&mut [u32], u32)>,
     ) -> SpanCount {
+        write::<true>(b, depth, stride, ids)
+    }
+
+    /// # Safety
+    /// As for [`depth_block`].
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,popcnt")]
+    pub unsafe fn fill_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+        write::<false>(b, depth, stride, ids)
+    }
+
+    /// With `TEST` off, every covered sample passes and the depth buffer is not read.
+    #[inline(always)]
+    unsafe fn write<const TEST: bool>(
+        b: &Block,
+        depth: &mut [f32],
+        stride: usize,
+        ids: Option<(&mut [u32], u32)>,
+    ) -> SpanCount {
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let mut row_e: [__m256i; 3] = std::array::from_fn(|k| {
             _mm256_add_epi32(_mm256_set1_epi32(b.edges[k]), _mm256_mullo_epi32(lane, _mm256_set1_epi32(b.dx[k])))
@@ -321,7 +363,8 @@ mod avx512 {
                 let z = _mm256_set_m128(hi, lo);
                 let i = r * stride + GROUP * g;
                 let p = depth.as_mut_ptr().add(i);
-                let pass = _mm256_mask_cmp_ps_mask(inside, z, _mm256_loadu_ps(p), _CMP_LT_OQ);
+                let pass =
+                    if TEST { _mm256_mask_cmp_ps_mask(inside, z, _mm256_loadu_ps(p), _CMP_LT_OQ) } else { inside };
                 _mm256_mask_storeu_ps(p, pass, z);
                 if !ids.is_null() {
                     _mm256_mask_storeu_epi32(ids.add(i).cast(), pass, id);
@@ -379,6 +422,25 @@ pub fn depth_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mu
         return unsafe { avx2::depth_block(b, depth, stride, ids) };
     }
     depth_block_scalar(b, depth, stride, ids)
+}
+
+/// Writes every covered sample of the block: for a block the caller knows lies in front
+/// of every depth it covers, where the result is that of [`depth_block`] without
+/// reading the depth buffer.
+///
+/// # Panics
+/// As [`depth_block`].
+#[inline]
+pub fn fill_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        let n = reach(b, stride);
+        assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
+        // SAFETY: the features are present, checked just above; the lengths were checked above.
+        return unsafe { avx512::fill_block(b, depth, stride, ids) };
+    }
+    // Without mask registers the depth-tested kernel is as fast, and the same here.
+    depth_block(b, depth, stride, ids)
 }
 
 /// Counts the block's covered samples and those passing the depth test; with `any`,
@@ -468,6 +530,15 @@ mod tests {
                 assert_eq!(&a, &s, "{name} without ids, case {case}");
             }
             let ra = rs;
+            let far = vec![f32::INFINITY; base.len()];
+            let (mut sf, mut isf) = (far.clone(), vec![7u32; base.len()]);
+            let filled = fill_block_scalar(&b, &mut sf, stride, Some((&mut isf, 3)));
+            let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
+            assert_eq!(depth_block_scalar(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "case {case}");
+            assert_eq!((&f, &i_f), (&sf, &isf), "fill twin against depth twin, case {case}");
+            let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
+            assert_eq!(fill_block(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "case {case}");
+            assert_eq!((&f, &i_f), (&sf, &isf), "fill kernel, case {case}");
             for any in [false, true] {
                 assert_eq!(
                     count_block(&b, &base, stride, any),
@@ -476,7 +547,6 @@ mod tests {
                 );
             }
             assert_eq!(count_block(&b, &base, stride, false), ra, "case {case}");
-            let far = vec![f32::INFINITY; base.len()];
             for any in [false, true] {
                 let cover = cover_block(&b, any);
                 assert_eq!(cover, cover_block_scalar(&b, any), "case {case}");

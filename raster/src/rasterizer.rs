@@ -14,7 +14,7 @@
 //! stale bound is still conservative).
 
 use crate::aabb::Aabb;
-use crate::block::{count_block, cover_block, depth_block, Block, GROUP};
+use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
 use crate::clip::{clip_triangle, guard, ClipVertex};
 use crate::hiz::depth_range;
 use crate::setup::{setup, AttrPlanes, Rejected, ScreenTri};
@@ -141,6 +141,9 @@ struct Tile {
     z_max: f32,
     /// The nearest depth, exact right after a refresh (read only then, by queries).
     z_min: f32,
+    /// A lower bound of every depth in the tile, kept while drawing: a triangle whose
+    /// farthest depth is nearer passes everywhere it covers.
+    z_low: f32,
     writes_since_refresh: u32,
     /// Triangles drawn since the bound was refreshed: counting these rather than the
     /// writes keeps the bound fresh once the tile is covered and writes become rare.
@@ -222,6 +225,7 @@ impl Rasterizer {
                     depth: vec![1.0; n],
                     z_max: 1.0,
                     z_min: 1.0,
+                    z_low: 1.0,
                     writes_since_refresh: 0,
                     draws_since_refresh: 0,
                     ids: vec![NO_OBJECT; sized(channels.ids || full)],
@@ -294,6 +298,7 @@ impl Rasterizer {
             t.depth.fill(1.0);
             t.z_max = 1.0;
             t.z_min = 1.0;
+            t.z_low = 1.0;
             t.writes_since_refresh = 0;
             t.draws_since_refresh = 0;
             t.ids.fill(NO_OBJECT);
@@ -997,6 +1002,7 @@ impl Tile {
     fn refresh_bounds(&mut self) {
         if self.writes_since_refresh > 0 {
             (self.z_min, self.z_max) = depth_range(&self.depth);
+            self.z_low = self.z_min;
             self.writes_since_refresh = 0;
         }
         self.draws_since_refresh = 0;
@@ -1048,12 +1054,14 @@ impl Tile {
         if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
             let stride = self.w as usize;
             let depth = &mut self.depth[start..];
-            let c = if ids {
-                depth_block(&b, depth, stride, Some((&mut self.ids[start..], t.object)))
+            let ids = ids.then(|| (&mut self.ids[start..], t.object));
+            let (near, far) = t.z.range_over([x0, y0, x1, y1]);
+            let c = if (far as f32) < self.z_low {
+                fill_block(&b, depth, stride, ids)
             } else {
-                depth_block(&b, depth, stride, None)
+                depth_block(&b, depth, stride, ids)
             };
-            return self.record(t.draw, c.covered as u64, c.passed as u64);
+            return self.record(t, near as f32, c.covered as u64, c.passed as u64);
         }
         let (mut covered, mut passed) = (0, 0);
         for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
@@ -1067,15 +1075,18 @@ impl Tile {
             covered += c.covered as u64;
             passed += c.passed as u64;
         }
-        self.record(t.draw, covered, passed);
+        self.record(t, t.z.range_over([x0, y0, x1, y1]).0 as f32, covered, passed);
     }
 
-    /// Adds a triangle's counts to the frame and its draw call.
-    fn record(&mut self, draw: u32, covered: u64, passed: u64) {
+    /// Adds a triangle's counts to the frame and its draw call; `near` bounds the depths
+    /// it wrote from below.
+    fn record(&mut self, t: &ScreenTri, near: f32, covered: u64, passed: u64) {
+        let draw = t.draw;
         self.stats.fragments += covered;
         self.stats.written += passed;
         if passed > 0 {
             self.writes_since_refresh += 1;
+            self.z_low = self.z_low.min(near);
         }
         match self.draw_counts.last_mut() {
             Some((d, c)) if *d == draw => {
@@ -1119,7 +1130,7 @@ impl Tile {
                 w2 += s2;
             }
         }
-        self.record(t.draw, covered, passed);
+        self.record(t, t.z.range_over([x0, y0, x1, y1]).0 as f32, covered, passed);
     }
 
     /// Samples of `t` in this tile covered and passing the depth test; with `any`,
@@ -1127,13 +1138,8 @@ impl Tile {
     fn count(&self, t: &ScreenTri, any: bool) -> Counts {
         let Some([x0, y0, x1, y1]) = self.span(t) else { return Counts::default() };
         if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
-            // The plane's largest value over the rectangle is at one of its corners; in
-            // front of the tile's nearest depth, every covered sample passes.
-            let far = [(x0, y0), (x1 - 1, y0), (x0, y1 - 1), (x1 - 1, y1 - 1)]
-                .map(|(x, y)| t.z.at(x, y))
-                .into_iter()
-                .fold(f64::NEG_INFINITY, f64::max);
-            let c = if (far as f32) < self.z_min {
+            // In front of the tile's nearest depth, every covered sample passes.
+            let c = if (t.z.range_over([x0, y0, x1, y1]).1 as f32) < self.z_min {
                 cover_block(&b, any)
             } else {
                 count_block(&b, &self.depth[start..], self.w as usize, any)

@@ -30,6 +30,17 @@ impl Plane {
         self.a * (px as f64 + 0.5) + self.row(py)
     }
 
+    /// Bounds `(lo, hi)` of [`Plane::at`] over the pixel centres of the rectangle
+    /// `[x0, y0, x1, y1)` (not empty) that hold as evaluated, not just exactly: `at` adds
+    /// a term in x to a term in y, each rounded monotonically, so the sums of the extreme
+    /// terms bound it (and rounding to f32 keeps the order).
+    #[inline]
+    pub fn range_over(&self, [x0, y0, x1, y1]: [i32; 4]) -> (f64, f64) {
+        let x = |px: i32| self.a * (px as f64 + 0.5);
+        let ((xl, xr), (yt, yb)) = ((x(x0), x(x1 - 1)), (self.row(y0), self.row(y1 - 1)));
+        (xl.min(xr) + yt.min(yb), xl.max(xr) + yt.max(yb))
+    }
+
     /// The part of the value constant along row `py`.
     #[inline(always)]
     pub fn row(&self, py: i32) -> f64 {
@@ -215,4 +226,32 @@ pub fn setup(
         AttrPlanes::default()
     };
     Ok((tri, planes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_range_over_a_rectangle_bounds_every_evaluated_sample() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..2000 {
+            // Steep planes too (slivers), where the two terms nearly cancel.
+            let scale = [1e-4, 1.0, 1e6][case % 3];
+            let p = Plane { a: (next() - 0.5) * scale, b: (next() - 0.5) * scale, c: next() * scale * 2000.0 };
+            let (x0, y0) = ((next() * 1900.0) as i32, (next() * 1000.0) as i32);
+            let rect = [x0, y0, x0 + 1 + (next() * 20.0) as i32, y0 + 1 + (next() * 20.0) as i32];
+            let (lo, hi) = p.range_over(rect);
+            for py in rect[1]..rect[3] {
+                for px in rect[0]..rect[2] {
+                    let v = p.at(px, py);
+                    assert!(lo <= v && v <= hi, "case {case}: {v} outside [{lo}, {hi}]");
+                }
+            }
+        }
+    }
 }
