@@ -151,17 +151,17 @@ mod avx2 {
     use super::*;
     use std::arch::x86_64::*;
 
-    /// The loop state of one block.
-    struct Lanes {
-        row_e: [__m256i; 3],
-        step: [__m256i; 3],
-        dy: [__m256i; 3],
-        x0: [__m256d; 2],
-        slope: __m256d,
+    /// The loop state of one block (shared with the AVX-512 kernels).
+    pub(super) struct Lanes {
+        pub row_e: [__m256i; 3],
+        pub step: [__m256i; 3],
+        pub dy: [__m256i; 3],
+        pub x0: [__m256d; 2],
+        pub slope: __m256d,
     }
 
     #[inline(always)]
-    unsafe fn lanes(b: &Block) -> Lanes {
+    pub(super) unsafe fn lanes(b: &Block) -> Lanes {
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let x = b.px as f64 + 0.5;
         Lanes {
@@ -176,7 +176,7 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn next_row(l: &mut Lanes) {
+    pub(super) unsafe fn next_row(l: &mut Lanes) {
         for k in 0..3 {
             l.row_e[k] = _mm256_add_epi32(l.row_e[k], l.dy[k]);
         }
@@ -186,13 +186,19 @@ mod avx2 {
     #[inline(always)]
     unsafe fn group(e: &[__m256i; 3], x: &[__m256d; 2], slope: __m256d, row: __m256d) -> (__m256, __m256) {
         let outside = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), 31));
+        (outside, depths(x, slope, row))
+    }
+
+    /// The group's depths: the plane's f64 value rounded to f32.
+    #[inline(always)]
+    pub(super) unsafe fn depths(x: &[__m256d; 2], slope: __m256d, row: __m256d) -> __m256 {
         let lo = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[0]), row));
         let hi = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[1]), row));
-        (outside, _mm256_set_m128(hi, lo))
+        _mm256_set_m128(hi, lo)
     }
 
     #[inline(always)]
-    unsafe fn advance(e: &mut [__m256i; 3], x: &mut [__m256d; 2], l: &Lanes) {
+    pub(super) unsafe fn advance(e: &mut [__m256i; 3], x: &mut [__m256d; 2], l: &Lanes) {
         for (e, &s) in e.iter_mut().zip(&l.step) {
             *e = _mm256_add_epi32(*e, s);
         }
@@ -338,15 +344,7 @@ mod avx512 {
         stride: usize,
         ids: Option<(&mut [u32], u32)>,
     ) -> SpanCount {
-        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        let mut row_e: [__m256i; 3] = std::array::from_fn(|k| {
-            _mm256_add_epi32(_mm256_set1_epi32(b.edges[k]), _mm256_mullo_epi32(lane, _mm256_set1_epi32(b.dx[k])))
-        });
-        let step: [__m256i; 3] = std::array::from_fn(|k| _mm256_set1_epi32(8 * b.dx[k]));
-        let dy: [__m256i; 3] = std::array::from_fn(|k| _mm256_set1_epi32(b.dy[k]));
-        let x = b.px as f64 + 0.5;
-        let x0 = [_mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0), _mm256_setr_pd(x + 4.0, x + 5.0, x + 6.0, x + 7.0)];
-        let (slope, eight) = (_mm256_set1_pd(b.z.a), _mm256_set1_pd(8.0));
+        let mut l = avx2::lanes(b);
         let (id, ids) = match ids {
             Some((ids, id)) => (_mm256_set1_epi32(id as i32), ids.as_mut_ptr()),
             None => (_mm256_setzero_si256(), std::ptr::null_mut()),
@@ -354,13 +352,11 @@ mod avx512 {
         let (mut covered, mut passed) = (0u32, 0u32);
         for r in 0..b.rows {
             let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
-            let (mut e, mut x) = (row_e, x0);
+            let (mut e, mut x) = (l.row_e, l.x0);
             for g in 0..b.groups {
                 let inside =
                     _mm256_cmpge_epi32_mask(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), _mm256_setzero_si256());
-                let lo = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[0]), row));
-                let hi = _mm256_cvtpd_ps(_mm256_add_pd(_mm256_mul_pd(slope, x[1]), row));
-                let z = _mm256_set_m128(hi, lo);
+                let z = avx2::depths(&x, l.slope, row);
                 let i = r * stride + GROUP * g;
                 let p = depth.as_mut_ptr().add(i);
                 let pass =
@@ -371,14 +367,9 @@ mod avx512 {
                 }
                 covered += (inside as u32).count_ones();
                 passed += (pass as u32).count_ones();
-                for k in 0..3 {
-                    e[k] = _mm256_add_epi32(e[k], step[k]);
-                }
-                x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
+                avx2::advance(&mut e, &mut x, &l);
             }
-            for k in 0..3 {
-                row_e[k] = _mm256_add_epi32(row_e[k], dy[k]);
-            }
+            avx2::next_row(&mut l);
         }
         SpanCount { covered, passed }
     }
