@@ -17,7 +17,7 @@ use crate::aabb::Aabb;
 use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
 use crate::clip::{clip_triangle, guard, ClipVertex};
 use crate::hiz::depth_range;
-use crate::setup::{setup, AttrPlanes, Rejected, ScreenTri};
+use crate::setup::{project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
@@ -638,7 +638,8 @@ impl Rasterizer {
         let mut uncounted = RasterStats::default();
         let ctx = SetupContext { gbuffer: false, ..self.context(true) };
         let mut poly = std::mem::take(&mut self.scratch.poly);
-        setup_triangle(&ctx, tri, &mut poly, &mut uncounted, |st, _| self.query_tris.push(st));
+        let mut projected = Vec::new();
+        setup_triangle(&ctx, tri, None, (&mut poly, &mut projected), &mut uncounted, |st, _| self.query_tris.push(st));
         self.scratch.poly = poly;
     }
 }
@@ -786,7 +787,10 @@ struct SetupContext {
 struct SetupScratch {
     verts: Vec<ClipVertex>,
     outcodes: Vec<u8>,
+    /// The vertices projected, for triangles that need no clipping.
+    projected: Vec<Projected>,
     poly: Vec<ClipVertex>,
+    poly_projected: Vec<Projected>,
 }
 
 /// Triangles set up from draw calls, waiting to be binned.
@@ -813,6 +817,7 @@ fn setup_draw(
     let mvp = ctx.view_proj * model;
     scratch.verts.clear();
     scratch.outcodes.clear();
+    scratch.projected.clear();
     let mut first = out.tris.len();
     for (n, t) in mesh.triangles.iter().enumerate() {
         if n % SETUP_CHUNK == 0 && out.tris.len() > first {
@@ -837,13 +842,18 @@ fn setup_draw(
                 ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
             }));
             scratch.outcodes.extend(scratch.verts[start..].iter().map(|v| outcode(v.pos)));
+            scratch.projected.extend(scratch.verts[start..].iter().map(|v| project(v, ctx.width, ctx.height)));
         }
+        let codes = t.map(|i| scratch.outcodes[i as usize]);
         // All three corners beyond one frustum plane: no sample can be covered.
-        if t.iter().fold(0x3f, |acc, &i| acc & scratch.outcodes[i as usize]) != 0 {
+        if codes[0] & codes[1] & codes[2] != 0 {
             out.stats.triangles += 1;
             continue;
         }
         let tri = t.map(|i| scratch.verts[i as usize]);
+        // Inside the viewport's frustum is inside the clipper's guard band: no clipping,
+        // and the vertices' projections are those computed with their transforms.
+        let projected = (codes[0] | codes[1] | codes[2] == 0).then(|| t.map(|i| scratch.projected[i as usize]));
         let normal = if ctx.gbuffer {
             let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
             (b - a).cross(c - a).normalize_or_zero()
@@ -858,7 +868,8 @@ fn setup_draw(
             dynamic: call.previous.is_some(),
         };
         let (tris, shading) = (&mut out.tris, &mut out.shading);
-        setup_triangle(ctx, tri, &mut scratch.poly, &mut out.stats, |mut st, planes| {
+        let clip = (&mut scratch.poly, &mut scratch.poly_projected);
+        setup_triangle(ctx, tri, projected, clip, &mut out.stats, |mut st, planes| {
             st.object = call.object;
             st.draw = draw;
             tris.push(st);
@@ -873,10 +884,13 @@ fn setup_draw(
 }
 
 /// Clips and sets up one triangle, handing each resulting screen triangle to `emit`.
+/// `projected`: the vertices' projections when the triangle needs no clipping; `clip`
+/// holds the clipped polygon and its projections otherwise.
 fn setup_triangle(
     ctx: &SetupContext,
     tri: [ClipVertex; 3],
-    poly: &mut Vec<ClipVertex>,
+    projected: Option<[Projected; 3]>,
+    clip: (&mut Vec<ClipVertex>, &mut Vec<Projected>),
     stats: &mut RasterStats,
     mut emit: impl FnMut(ScreenTri, AttrPlanes),
 ) {
@@ -885,9 +899,19 @@ fn setup_triangle(
         stats.nan_triangles += 1;
         return;
     }
-    clip_triangle(tri, guard(ctx.width, ctx.height), poly);
+    let (poly, proj): (&[ClipVertex], &[Projected]) = match &projected {
+        Some(p) => (&tri, p),
+        None => {
+            let (poly, proj) = clip;
+            clip_triangle(tri, guard(ctx.width, ctx.height), poly);
+            proj.clear();
+            proj.extend(poly.iter().map(|v| project(v, ctx.width, ctx.height)));
+            (poly, proj)
+        }
+    };
     for k in 1..poly.len().saturating_sub(1) {
-        match setup([&poly[0], &poly[k], &poly[k + 1]], ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
+        let (p, v) = ([&proj[0], &proj[k], &proj[k + 1]], [&poly[0], &poly[k], &poly[k + 1]]);
+        match setup_projected(p, v, ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
             Ok((st, planes)) => emit(st, planes),
             Err(Rejected::BackFacing) => stats.culled_triangles += 1,
             Err(Rejected::Degenerate | Rejected::Offscreen) => {}

@@ -147,6 +147,26 @@ pub enum Rejected {
     Offscreen,
 }
 
+/// A vertex projected to the screen: its position snapped to fixed point and its NDC
+/// depth clamped to [0, 1].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Projected {
+    pub fx: i64,
+    pub fy: i64,
+    pub z: f64,
+}
+
+/// Projects a clip-space vertex for a `width` × `height` viewport. Meaningful inside the
+/// clipper's guard band (where the fixed-point position stays in range).
+#[inline]
+pub fn project(v: &ClipVertex, width: u32, height: u32) -> Projected {
+    let p = v.pos;
+    let inv = 1.0 / p.w as f64;
+    let sx = (p.x as f64 * inv * 0.5 + 0.5) * width as f64;
+    let sy = (0.5 - p.y as f64 * inv * 0.5) * height as f64;
+    Projected { fx: round(sx * ONE as f64), fy: round(sy * ONE as f64), z: (p.z as f64 * inv).clamp(0.0, 1.0) }
+}
+
 /// Sets up one triangle of already clipped clip-space vertices for a `width` × `height`
 /// viewport. With `cull_back`, triangles facing away (clockwise in NDC) are rejected.
 pub fn setup(
@@ -156,19 +176,20 @@ pub fn setup(
     cull_back: bool,
     attrs: bool,
 ) -> Result<(ScreenTri, AttrPlanes), Rejected> {
-    let (w, h) = (width as f64, height as f64);
-    let mut fx = [0i64; 3];
-    let mut fy = [0i64; 3];
-    let mut z = [0f64; 3];
-    for i in 0..3 {
-        let p = v[i].pos;
-        let inv = 1.0 / p.w as f64;
-        let sx = (p.x as f64 * inv * 0.5 + 0.5) * w;
-        let sy = (0.5 - p.y as f64 * inv * 0.5) * h;
-        fx[i] = round(sx * ONE as f64);
-        fy[i] = round(sy * ONE as f64);
-        z[i] = (p.z as f64 * inv).clamp(0.0, 1.0);
-    }
+    let p = v.map(|v| project(v, width, height));
+    setup_projected([&p[0], &p[1], &p[2]], v, width, height, cull_back, attrs)
+}
+
+/// [`setup`] of vertices already projected (`p`, from `v`).
+pub fn setup_projected(
+    p: [&Projected; 3],
+    v: [&ClipVertex; 3],
+    width: u32,
+    height: u32,
+    cull_back: bool,
+    attrs: bool,
+) -> Result<(ScreenTri, AttrPlanes), Rejected> {
+    let (fx, fy, z) = ([p[0].fx, p[1].fx, p[2].fx], [p[0].fy, p[1].fy, p[2].fy], [p[0].z, p[1].z, p[2].z]);
     // Twice the signed area in y-down screen space; counter-clockwise in NDC is negative.
     let area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fx[2] - fx[0]) * (fy[1] - fy[0]);
     if area == 0 {
