@@ -164,12 +164,20 @@ mod avx2 {
     pub(super) unsafe fn lanes(b: &Block) -> Lanes {
         let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         let x = b.px as f64 + 0.5;
+        // Loops, not `array::from_fn`: a closure's body is a function of its own, without
+        // the caller's target features, where the intrinsics would become calls.
+        let (mut row_e, mut step, mut dy) =
+            ([_mm256_setzero_si256(); 3], [_mm256_setzero_si256(); 3], [_mm256_setzero_si256(); 3]);
+        for k in 0..3 {
+            row_e[k] =
+                _mm256_add_epi32(_mm256_set1_epi32(b.edges[k]), _mm256_mullo_epi32(lane, _mm256_set1_epi32(b.dx[k])));
+            step[k] = _mm256_set1_epi32(8 * b.dx[k]);
+            dy[k] = _mm256_set1_epi32(b.dy[k]);
+        }
         Lanes {
-            row_e: std::array::from_fn(|k| {
-                _mm256_add_epi32(_mm256_set1_epi32(b.edges[k]), _mm256_mullo_epi32(lane, _mm256_set1_epi32(b.dx[k])))
-            }),
-            step: std::array::from_fn(|k| _mm256_set1_epi32(8 * b.dx[k])),
-            dy: std::array::from_fn(|k| _mm256_set1_epi32(b.dy[k])),
+            row_e,
+            step,
+            dy,
             x0: [_mm256_setr_pd(x, x + 1.0, x + 2.0, x + 3.0), _mm256_setr_pd(x + 4.0, x + 5.0, x + 6.0, x + 7.0)],
             slope: _mm256_set1_pd(b.z.a),
         }

@@ -121,11 +121,13 @@ mod avx2 {
 
     #[inline(always)]
     unsafe fn setup(s: &Span) -> ([__m256i; 3], [__m256i; 3], __m256d, __m256d, __m256d, __m256d) {
-        let e = std::array::from_fn(|k| {
-            let (e, d) = (s.edges[k], s.steps[k]);
-            _mm256_set_epi64x(e + 3 * d, e + 2 * d, e + d, e)
-        });
-        let d = std::array::from_fn(|k| _mm256_set1_epi64x(4 * s.steps[k]));
+        // A loop, not `array::from_fn`: see `block::avx2::lanes`.
+        let (mut e, mut d) = ([_mm256_setzero_si256(); 3], [_mm256_setzero_si256(); 3]);
+        for k in 0..3 {
+            let (v, step) = (s.edges[k], s.steps[k]);
+            e[k] = _mm256_set_epi64x(v + 3 * step, v + 2 * step, v + step, v);
+            d[k] = _mm256_set1_epi64x(4 * step);
+        }
         let x = _mm256_set_pd(s.x + 3.0, s.x + 2.0, s.x + 1.0, s.x);
         (e, d, x, _mm256_set1_pd(4.0), _mm256_set1_pd(s.z_slope), _mm256_set1_pd(s.z_row))
     }
