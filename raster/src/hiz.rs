@@ -8,9 +8,40 @@ pub fn depth_range_scalar(depth: &[f32]) -> (f32, f32) {
     depth.iter().fold((f32::INFINITY, 0.0), |(lo, hi), &d| (lo.min(d), hi.max(d)))
 }
 
+/// The scalar twin of [`farthest`].
+pub fn farthest_scalar(depth: &[f32], clear: f32) -> f32 {
+    let mut hi = 0.0f32;
+    for &d in depth {
+        if d == clear {
+            return clear;
+        }
+        hi = hi.max(d);
+    }
+    hi
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use std::arch::x86_64::*;
+
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn farthest(depth: &[f32], clear: f32) -> f32 {
+        let (mut hi, target) = (_mm256_setzero_ps(), _mm256_set1_ps(clear));
+        let chunks = depth.chunks_exact(8);
+        let rest = super::farthest_scalar(chunks.remainder(), clear);
+        for c in chunks {
+            let v = _mm256_loadu_ps(c.as_ptr());
+            if _mm256_movemask_ps(_mm256_cmp_ps(v, target, _CMP_EQ_OQ)) != 0 {
+                return clear;
+            }
+            hi = _mm256_max_ps(hi, v);
+        }
+        let mut h = [0f32; 8];
+        _mm256_storeu_ps(h.as_mut_ptr(), hi);
+        h.iter().fold(rest, |a, &b| a.max(b))
+    }
 
     /// # Safety
     /// The CPU must support AVX2.
@@ -42,6 +73,17 @@ pub fn depth_range(depth: &[f32]) -> (f32, f32) {
     depth_range_scalar(depth)
 }
 
+/// The farthest of `depth` (0 when empty), where no depth exceeds `clear`: the scan stops
+/// at the first sample still at `clear`, which a tile not yet covered has early.
+pub fn farthest(depth: &[f32], clear: f32) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        return unsafe { avx2::farthest(depth, clear) };
+    }
+    farthest_scalar(depth, clear)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,7 +91,7 @@ mod tests {
     #[test]
     fn the_vector_kernel_matches_its_scalar_twin() {
         let mut seed = 5u32;
-        for len in 0..100 {
+        for len in 0..100usize {
             let v: Vec<f32> = (0..len)
                 .map(|_| {
                     seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
@@ -57,6 +99,16 @@ mod tests {
                 })
                 .collect();
             assert_eq!(depth_range(&v), depth_range_scalar(&v), "length {len}");
+            assert_eq!(farthest(&v, 1.0), farthest_scalar(&v, 1.0), "length {len}");
+            assert_eq!(farthest(&v, 1.0), depth_range_scalar(&v).1, "length {len}");
+            for at in [0, len / 2, len.saturating_sub(1)] {
+                let mut cleared = v.clone();
+                if let Some(d) = cleared.get_mut(at) {
+                    *d = 1.0;
+                    assert_eq!(farthest(&cleared, 1.0), 1.0, "length {len}, clear at {at}");
+                    assert_eq!(farthest_scalar(&cleared, 1.0), 1.0, "length {len}, clear at {at}");
+                }
+            }
         }
     }
 }

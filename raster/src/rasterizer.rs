@@ -16,7 +16,7 @@
 use crate::aabb::Aabb;
 use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
 use crate::clip::{clip_triangle, guard, ClipVertex};
-use crate::hiz::depth_range;
+use crate::hiz::{depth_range, farthest};
 use crate::setup::{project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
@@ -25,6 +25,9 @@ use rayon::prelude::*;
 
 /// Tile side in pixels.
 pub const TILE: u32 = 64;
+/// The depth of pixels no draw has covered (the far plane); no drawn depth exceeds it,
+/// since the LESS test writes only depths nearer than what a pixel holds.
+const CLEAR_DEPTH: f32 = 1.0;
 /// Object id of pixels no draw has covered.
 pub const NO_OBJECT: u32 = u32::MAX;
 const QUERY_BIT: u32 = 1 << 31;
@@ -145,6 +148,8 @@ struct Tile {
     /// farthest depth is nearer passes everywhere it covers.
     z_low: f32,
     writes_since_refresh: u32,
+    /// Triangles that wrote since the farthest depth alone was refreshed.
+    writes_since_max: u32,
     /// Triangles drawn since the bound was refreshed: counting these rather than the
     /// writes keeps the bound fresh once the tile is covered and writes become rare.
     draws_since_refresh: u32,
@@ -222,11 +227,12 @@ impl Rasterizer {
                     y0: y0 as i32,
                     w: w as i32,
                     h: h as i32,
-                    depth: vec![1.0; n],
-                    z_max: 1.0,
-                    z_min: 1.0,
-                    z_low: 1.0,
+                    depth: vec![CLEAR_DEPTH; n],
+                    z_max: CLEAR_DEPTH,
+                    z_min: CLEAR_DEPTH,
+                    z_low: CLEAR_DEPTH,
                     writes_since_refresh: 0,
+                    writes_since_max: 0,
                     draws_since_refresh: 0,
                     ids: vec![NO_OBJECT; sized(channels.ids || full)],
                     linear_depth: vec![f32::INFINITY; sized(full)],
@@ -295,11 +301,12 @@ impl Rasterizer {
         self.draws.clear();
         self.stats = RasterStats::default();
         self.tiles.par_iter_mut().for_each(|t| {
-            t.depth.fill(1.0);
-            t.z_max = 1.0;
-            t.z_min = 1.0;
-            t.z_low = 1.0;
+            t.depth.fill(CLEAR_DEPTH);
+            t.z_max = CLEAR_DEPTH;
+            t.z_min = CLEAR_DEPTH;
+            t.z_low = CLEAR_DEPTH;
             t.writes_since_refresh = 0;
+            t.writes_since_max = 0;
             t.draws_since_refresh = 0;
             t.ids.fill(NO_OBJECT);
             t.linear_depth.fill(f32::INFINITY);
@@ -1007,7 +1014,7 @@ impl Tile {
                 self.query_counts.push((item & !QUERY_BIT, n));
             } else {
                 if self.draws_since_refresh >= HIZ_REFRESH {
-                    self.refresh_bounds();
+                    self.refresh_farthest();
                 }
                 if z_min >= self.z_max {
                     self.stats.hiz_rejects += 1;
@@ -1028,6 +1035,18 @@ impl Tile {
             (self.z_min, self.z_max) = depth_range(&self.depth);
             self.z_low = self.z_min;
             self.writes_since_refresh = 0;
+            self.writes_since_max = 0;
+        }
+        self.draws_since_refresh = 0;
+    }
+
+    /// The refresh while drawing: only the farthest depth rejects triangles (the nearest
+    /// serves queries, which refresh both), and its scan ends at the first sample still
+    /// at [`CLEAR_DEPTH`].
+    fn refresh_farthest(&mut self) {
+        if self.writes_since_max > 0 {
+            self.z_max = farthest(&self.depth, CLEAR_DEPTH);
+            self.writes_since_max = 0;
         }
         self.draws_since_refresh = 0;
     }
@@ -1110,6 +1129,7 @@ impl Tile {
         self.stats.written += passed;
         if passed > 0 {
             self.writes_since_refresh += 1;
+            self.writes_since_max += 1;
             self.z_low = self.z_low.min(near);
         }
         match self.draw_counts.last_mut() {
