@@ -102,8 +102,11 @@ impl Edge {
     }
 }
 
-/// A triangle ready for rasterization.
+/// A triangle ready for rasterization. Aligned to a cache line, so the two lines a tile
+/// prefetches of a triangle are all of it (the frame's arena is read scattered, and an
+/// unaligned one would straddle three).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(align(64))]
 pub struct ScreenTri {
     pub edges: [Edge; 3],
     /// Pixel bounds `[x0, y0, x1, y1)`, clipped to the viewport.
