@@ -11,7 +11,8 @@
 //! Hierarchical z: each tile keeps an upper bound of its depths. A triangle or a query
 //! box whose nearest depth is not in front of it cannot pass the LESS test anywhere in
 //! the tile and is skipped. The bound is refreshed lazily (depths only decrease, so a
-//! stale bound is still conservative).
+//! stale bound is still conservative). A lower bound, kept up to date as triangles write,
+//! lets a triangle in front of every depth in the tile be written without depth reads.
 
 use crate::aabb::Aabb;
 use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
@@ -644,10 +645,10 @@ impl Rasterizer {
         // Query boxes do not count as drawn triangles.
         let mut uncounted = RasterStats::default();
         let ctx = SetupContext { gbuffer: false, ..self.context(true) };
-        let mut poly = std::mem::take(&mut self.scratch.poly);
-        let mut projected = Vec::new();
+        let (mut poly, mut projected) =
+            (std::mem::take(&mut self.scratch.poly), std::mem::take(&mut self.scratch.poly_projected));
         setup_triangle(&ctx, tri, None, (&mut poly, &mut projected), &mut uncounted, |st, _| self.query_tris.push(st));
-        self.scratch.poly = poly;
+        (self.scratch.poly, self.scratch.poly_projected) = (poly, projected);
     }
 }
 
@@ -756,13 +757,8 @@ impl Bins<'_> {
     /// bounding boxes touch.
     fn add(&mut self, tris: &[ScreenTri], first: usize) {
         for (i, st) in tris.iter().enumerate().skip(first) {
-            let [x0, y0, x1, y1] = st.bbox;
-            let (tx0, ty0) = (x0 as u32 / TILE, y0 as u32 / TILE);
-            let (tx1, ty1) = ((x1 as u32 - 1) / TILE, (y1 as u32 - 1) / TILE);
-            for ty in ty0..=ty1 {
-                for tx in tx0..=tx1 {
-                    self.push((ty * self.tiles_x + tx) as usize, Item::draw(i as u32, st));
-                }
+            for tile in tiles_of(st, self.tiles_x) {
+                self.push(tile, Item::draw(i as u32, st));
             }
         }
     }
