@@ -360,10 +360,11 @@ impl Rasterizer {
         let chunks: Vec<SetUp> = calls
             .par_chunks(32)
             .enumerate()
-            .map(|(c, chunk)| {
-                let (mut scratch, mut out) = (SetupScratch::default(), SetUp::default());
+            // One scratch per rayon job, not per chunk: it grows to the largest mesh once.
+            .map_init(SetupScratch::default, |scratch, (c, chunk)| {
+                let mut out = SetUp::default();
                 for (i, call) in chunk.iter().enumerate() {
-                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, &mut scratch, &mut out, |_, _| {});
+                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, scratch, &mut out, |_, _| {});
                 }
                 out
             })
