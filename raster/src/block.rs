@@ -325,9 +325,9 @@ mod avx512 {
     use std::arch::x86_64::*;
 
     /// # Safety
-    /// The CPU must support AVX-512 F, VL and DQ and POPCNT, and `depth` (and `ids`) must
+    /// The CPU must support AVX-512 F and VL and POPCNT, and `depth` (and `ids`) must
     /// hold `(rows − 1)·stride + 8·groups` values.
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq,popcnt")]
+    #[target_feature(enable = "avx512f,avx512vl,popcnt")]
     pub unsafe fn depth_block(
         b: &Block,
         depth: &mut [f32],
@@ -339,7 +339,7 @@ mod avx512 {
 
     /// # Safety
     /// As for [`depth_block`].
-    #[target_feature(enable = "avx512f,avx512vl,avx512dq,popcnt")]
+    #[target_feature(enable = "avx512f,avx512vl,popcnt")]
     pub unsafe fn fill_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
         write::<false>(b, depth, stride, ids)
     }
@@ -388,7 +388,6 @@ mod avx512 {
 fn has_avx512() -> bool {
     std::arch::is_x86_feature_detected!("avx512f")
         && std::arch::is_x86_feature_detected!("avx512vl")
-        && std::arch::is_x86_feature_detected!("avx512dq")
         && std::arch::is_x86_feature_detected!("popcnt")
 }
 
