@@ -143,10 +143,9 @@ struct Tile {
     depth: Vec<f32>,
     /// The farthest depth in the tile (an upper bound while draws are pending).
     z_max: f32,
-    /// The nearest depth, exact right after a refresh (read only then, by queries).
-    z_min: f32,
-    /// A lower bound of every depth in the tile, kept while drawing: a triangle whose
-    /// farthest depth is nearer passes everywhere it covers.
+    /// A lower bound of every depth in the tile: the nearest depth right after a full
+    /// refresh (which queries take first), lowered by each triangle that writes. A
+    /// triangle or box whose farthest depth is nearer passes everywhere it covers.
     z_low: f32,
     writes_since_refresh: u32,
     /// Triangles that wrote since the farthest depth alone was refreshed.
@@ -230,7 +229,6 @@ impl Rasterizer {
                     h: h as i32,
                     depth: vec![CLEAR_DEPTH; n],
                     z_max: CLEAR_DEPTH,
-                    z_min: CLEAR_DEPTH,
                     z_low: CLEAR_DEPTH,
                     writes_since_refresh: 0,
                     writes_since_max: 0,
@@ -304,7 +302,6 @@ impl Rasterizer {
         self.tiles.par_iter_mut().for_each(|t| {
             t.depth.fill(CLEAR_DEPTH);
             t.z_max = CLEAR_DEPTH;
-            t.z_min = CLEAR_DEPTH;
             t.z_low = CLEAR_DEPTH;
             t.writes_since_refresh = 0;
             t.writes_since_max = 0;
@@ -1029,8 +1026,7 @@ impl Tile {
 
     fn refresh_bounds(&mut self) {
         if self.writes_since_refresh > 0 {
-            (self.z_min, self.z_max) = depth_range(&self.depth);
-            self.z_low = self.z_min;
+            (self.z_low, self.z_max) = depth_range(&self.depth);
             self.writes_since_refresh = 0;
             self.writes_since_max = 0;
         }
@@ -1179,8 +1175,9 @@ impl Tile {
     fn count(&self, t: &ScreenTri, any: bool) -> Counts {
         let Some([x0, y0, x1, y1]) = self.span(t) else { return Counts::default() };
         if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
-            // In front of the tile's nearest depth, every covered sample passes.
-            let c = if (t.z.range_over([x0, y0, x1, y1]).1 as f32) < self.z_min {
+            // In front of the tile's nearest depth (exact: queries refresh first), every
+            // covered sample passes.
+            let c = if (t.z.range_over([x0, y0, x1, y1]).1 as f32) < self.z_low {
                 cover_block(&b, any)
             } else {
                 count_block(&b, &self.depth[start..], self.w as usize, any)
