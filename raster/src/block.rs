@@ -62,17 +62,23 @@ fn each_sample(b: &Block, stride: usize, mut visit: impl FnMut(usize, bool, f32)
     }
 }
 
-fn depth_body<const IDS: bool>(b: &Block, depth: &mut [f32], stride: usize, ids: &mut [u32], id: u32) -> SpanCount {
+/// With `TEST` off, every covered sample passes (the fill twin).
+fn depth_body<const TEST: bool>(
+    b: &Block,
+    depth: &mut [f32],
+    stride: usize,
+    mut ids: Option<(&mut [u32], u32)>,
+) -> SpanCount {
     let mut c = SpanCount::default();
     each_sample(
         b,
         stride,
         |i, inside, z| {
-            let pass = inside && z < depth[i];
+            let pass = inside && (!TEST || z < depth[i]);
             if pass {
                 depth[i] = z;
-                if IDS {
-                    ids[i] = id;
+                if let Some((ids, id)) = ids.as_mut() {
+                    ids[i] = *id;
                 }
             }
             c.covered += inside as u32;
@@ -103,34 +109,12 @@ fn count_body<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: b
 
 /// The scalar twin of [`depth_block`].
 pub fn depth_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
-    match ids {
-        Some((ids, id)) => depth_body::<true>(b, depth, stride, ids, id),
-        None => depth_body::<false>(b, depth, stride, &mut [], 0),
-    }
+    depth_body::<true>(b, depth, stride, ids)
 }
 
 /// The scalar twin of [`fill_block`]: every covered sample is written.
 pub fn fill_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
-    let (mut ids, id) = match ids {
-        Some((ids, id)) => (Some(ids), id),
-        None => (None, 0),
-    };
-    let mut covered = 0;
-    each_sample(
-        b,
-        stride,
-        |i, inside, z| {
-            if inside {
-                depth[i] = z;
-                if let Some(ids) = ids.as_deref_mut() {
-                    ids[i] = id;
-                }
-                covered += 1;
-            }
-        },
-        || false,
-    );
-    SpanCount { covered, passed: covered }
+    depth_body::<false>(b, depth, stride, ids)
 }
 
 /// The scalar twin of [`count_block`].
@@ -391,6 +375,13 @@ fn has_avx512() -> bool {
         && std::arch::is_x86_feature_detected!("popcnt")
 }
 
+/// Panics if `depth` (or `ids`) is shorter than the block reaches: a caller bug, not
+/// user data.
+fn assert_fits(b: &Block, stride: usize, depth: &[f32], ids: &Option<(&mut [u32], u32)>) {
+    let n = reach(b, stride);
+    assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
+}
+
 /// The buffer length a block needs.
 fn reach(b: &Block, stride: usize) -> usize {
     if b.rows == 0 || b.groups == 0 {
@@ -407,8 +398,7 @@ fn reach(b: &Block, stride: usize) -> usize {
 /// If a buffer is shorter than the block reaches (a caller bug, not user data).
 #[inline]
 pub fn depth_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
-    let n = reach(b, stride);
-    assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
+    assert_fits(b, stride, depth, &ids);
     #[cfg(target_arch = "x86_64")]
     if has_avx512() {
         // SAFETY: the features are present, checked just above; the lengths were checked above.
@@ -432,8 +422,7 @@ pub fn depth_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mu
 pub fn fill_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
     #[cfg(target_arch = "x86_64")]
     if has_avx512() {
-        let n = reach(b, stride);
-        assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
+        assert_fits(b, stride, depth, &ids);
         // SAFETY: the features are present, checked just above; the lengths were checked above.
         return unsafe { avx512::fill_block(b, depth, stride, ids) };
     }
@@ -527,7 +516,6 @@ mod tests {
                 assert_eq!(kernel(&b, &mut a, stride, None), rs, "{name} without ids, case {case}");
                 assert_eq!(&a, &s, "{name} without ids, case {case}");
             }
-            let ra = rs;
             let far = vec![f32::INFINITY; base.len()];
             let (mut sf, mut isf) = (far.clone(), vec![7u32; base.len()]);
             let filled = fill_block_scalar(&b, &mut sf, stride, Some((&mut isf, 3)));
@@ -544,7 +532,7 @@ mod tests {
                     "case {case}"
                 );
             }
-            assert_eq!(count_block(&b, &base, stride, false), ra, "case {case}");
+            assert_eq!(count_block(&b, &base, stride, false), rs, "case {case}");
             for any in [false, true] {
                 let cover = cover_block(&b, any);
                 assert_eq!(cover, cover_block_scalar(&b, any), "case {case}");
