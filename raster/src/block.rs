@@ -27,6 +27,9 @@ pub fn is_small(dx: i64, dy: i64, subpixel_bits: u32) -> bool {
 /// Pixels per group.
 pub const GROUP: usize = 8;
 
+/// The most groups a block may have: a tile's width.
+pub const MAX_GROUPS: usize = crate::rasterizer::TILE as usize / GROUP;
+
 /// A small triangle's rectangle of groups inside one tile.
 #[derive(Clone, Copy, Debug)]
 pub struct Block {
@@ -133,6 +136,7 @@ mod avx2 {
     //! samples outside), depth in two f64 halves rounded to f32, blended into the depth
     //! (and id) buffer under the combined mask.
     use super::*;
+    use std::arch::asm;
     use std::arch::x86_64::*;
 
     /// The loop state of one block (shared with the AVX-512 kernels).
@@ -199,8 +203,8 @@ mod avx2 {
     }
 
     /// # Safety
-    /// The CPU must support AVX2 and POPCNT, and `depth` (and `ids`) must hold
-    /// `(rows − 1)·stride + 8·groups` values.
+    /// The CPU must support AVX2 and POPCNT, the block must have at most [`MAX_GROUPS`]
+    /// groups, and `depth` (and `ids`) must hold `(rows − 1)·stride + 8·groups` values.
     #[target_feature(enable = "avx2,popcnt")]
     pub unsafe fn depth_block(
         b: &Block,
@@ -208,38 +212,64 @@ mod avx2 {
         stride: usize,
         ids: Option<(&mut [u32], u32)>,
     ) -> SpanCount {
-        let mut c = SpanCount::default();
+        let mut l = lanes(b);
+        // The x term of each group's depths is the same on every row: one product per
+        // group and block, not per group and row (the sum is then rounded as before).
+        let mut ax = [[_mm256_setzero_pd(); 2]; MAX_GROUPS];
+        let mut x = l.x0;
+        for a in ax.iter_mut().take(b.groups) {
+            *a = [_mm256_mul_pd(l.slope, x[0]), _mm256_mul_pd(l.slope, x[1])];
+            let eight = _mm256_set1_pd(8.0);
+            x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
+        }
         let (id, ids) = match ids {
-            Some((ids, id)) => (_mm256_castsi256_ps(_mm256_set1_epi32(id as i32)), Some(ids.as_mut_ptr())),
-            None => (_mm256_setzero_ps(), None),
+            Some((ids, id)) => (_mm256_castsi256_ps(_mm256_set1_epi32(id as i32)), ids.as_mut_ptr()),
+            None => (_mm256_setzero_ps(), std::ptr::null_mut()),
         };
-        walk(
-            b,
-            |r, g, outside, z| {
-                let inside = !_mm256_movemask_ps(outside) & 0xff;
-                if inside == 0 {
-                    return;
-                }
-                c.covered += inside.count_ones();
+        // Per-lane counts of samples outside and passing (each mask lane is −1): no
+        // branch per group, whose coverage the triangle's edges make unpredictable.
+        let (mut outside_n, mut passed_n) = (_mm256_setzero_si256(), _mm256_setzero_si256());
+        for r in 0..b.rows {
+            let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
+            let mut e = l.row_e;
+            for (g, a) in ax.iter().enumerate().take(b.groups) {
+                let outside = _mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), 31);
+                let lo = _mm256_cvtpd_ps(_mm256_add_pd(a[0], row));
+                let hi = _mm256_cvtpd_ps(_mm256_add_pd(a[1], row));
+                let z = _mm256_set_m128(hi, lo);
                 let i = r * stride + GROUP * g;
                 let p = depth.as_mut_ptr().add(i);
                 let old = _mm256_loadu_ps(p);
-                let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
-                let n = _mm256_movemask_ps(pass);
-                if n == 0 {
-                    return;
+                let pass = _mm256_andnot_ps(_mm256_castsi256_ps(outside), _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+                // Full stores of blends over the old values, in assembly: the compiler
+                // fuses a blend over a load from the same place into a masked store,
+                // which made this kernel nearly twice as slow on AMD's Zen 3.
+                let v = _mm256_blendv_ps(old, z, pass);
+                asm!("vmovups [{p}], {v}", p = in(reg) p, v = in(ymm_reg) v, options(nostack, preserves_flags));
+                if !ids.is_null() {
+                    let q = ids.add(i).cast::<f32>();
+                    let v = _mm256_blendv_ps(_mm256_loadu_ps(q), id, pass);
+                    asm!("vmovups [{q}], {v}", q = in(reg) q, v = in(ymm_reg) v, options(nostack, preserves_flags));
                 }
-                c.passed += (n as u32).count_ones();
-                _mm256_storeu_ps(p, _mm256_blendv_ps(old, z, pass));
-                if let Some(q) = ids {
-                    let q = q.add(i) as *mut f32;
-                    let was = _mm256_loadu_ps(q);
-                    _mm256_storeu_ps(q, _mm256_blendv_ps(was, id, pass));
+                outside_n = _mm256_sub_epi32(outside_n, outside);
+                passed_n = _mm256_sub_epi32(passed_n, _mm256_castps_si256(pass));
+                for (e, &s) in e.iter_mut().zip(&l.step) {
+                    *e = _mm256_add_epi32(*e, s);
                 }
-            },
-            || false,
-        );
-        c
+            }
+            next_row(&mut l);
+        }
+        let visited = (b.rows * b.groups * GROUP) as u32;
+        SpanCount { covered: visited - sum(outside_n), passed: sum(passed_n) }
+    }
+
+    /// The sum of the eight lanes.
+    #[inline(always)]
+    unsafe fn sum(v: __m256i) -> u32 {
+        let s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+        let s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0b01_00_11_10));
+        let s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0b10_11_00_01));
+        _mm_cvtsi128_si32(s) as u32
     }
 
     /// # Safety
@@ -379,6 +409,7 @@ fn has_avx512() -> bool {
 /// user data.
 fn assert_fits(b: &Block, stride: usize, depth: &[f32], ids: &Option<(&mut [u32], u32)>) {
     let n = reach(b, stride);
+    assert!(b.groups <= MAX_GROUPS, "block wider than a tile");
     assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
 }
 
@@ -490,7 +521,7 @@ mod tests {
             (seed >> 33) as i32
         };
         for case in 0..500 {
-            let (groups, rows) = ((next() % 4 + 1) as usize, (next() % 9) as usize);
+            let (groups, rows) = ((next() % MAX_GROUPS as i32 + 1) as usize, (next() % 9) as usize);
             let stride = GROUP * groups + (next() % 3 * 8) as usize;
             let b = Block {
                 edges: [next() % 20000 - 10000, next() % 20000 - 10000, next() % 20000 - 10000],
