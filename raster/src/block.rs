@@ -30,6 +30,9 @@ pub const GROUP: usize = 8;
 /// The most groups a block may have: a tile's width.
 pub const MAX_GROUPS: usize = crate::rasterizer::TILE as usize / GROUP;
 
+/// The most rows a block may have: a tile's height.
+pub const MAX_ROWS: usize = crate::rasterizer::TILE as usize;
+
 /// A small triangle's rectangle of groups inside one tile.
 #[derive(Clone, Copy, Debug)]
 pub struct Block {
@@ -204,7 +207,8 @@ mod avx2 {
 
     /// # Safety
     /// The CPU must support AVX2 and POPCNT, the block must have at most [`MAX_GROUPS`]
-    /// groups, and `depth` (and `ids`) must hold `(rows − 1)·stride + 8·groups` values.
+    /// groups and [`MAX_ROWS`] rows, and `depth` (and `ids`) must hold
+    /// `(rows − 1)·stride + 8·groups` values.
     #[target_feature(enable = "avx2,popcnt")]
     pub unsafe fn depth_block(
         b: &Block,
@@ -212,9 +216,9 @@ mod avx2 {
         stride: usize,
         ids: Option<(&mut [u32], u32)>,
     ) -> SpanCount {
-        let mut l = lanes(b);
-        // The x term of each group's depths is the same on every row: one product per
-        // group and block, not per group and row (the sum is then rounded as before).
+        let l = lanes(b);
+        // The x term of each group's depths is the same on every row (and a row's y term
+        // on every group): one product per group and block (the sum is rounded as before).
         let mut ax = [[_mm256_setzero_pd(); 2]; MAX_GROUPS];
         let mut x = l.x0;
         for a in ax.iter_mut().take(b.groups) {
@@ -222,46 +226,158 @@ mod avx2 {
             let eight = _mm256_set1_pd(8.0);
             x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
         }
-        let (id, ids) = match ids {
-            Some((ids, id)) => (_mm256_castsi256_ps(_mm256_set1_epi32(id as i32)), ids.as_mut_ptr()),
-            None => (_mm256_setzero_ps(), std::ptr::null_mut()),
+        let mut w = Writer {
+            ax: &ax,
+            dy: l.dy,
+            depth: depth.as_mut_ptr(),
+            stride,
+            ids: ids.as_ref().map_or(std::ptr::null_mut(), |(ids, _)| ids.as_ptr().cast_mut()),
+            id: _mm256_castsi256_ps(_mm256_set1_epi32(ids.as_ref().map_or(0, |i| i.1) as i32)),
+            outside: _mm256_setzero_si256(),
+            passed: _mm256_setzero_si256(),
         };
-        // Per-lane counts of samples outside and passing (each mask lane is −1): no
-        // branch per group, whose coverage the triangle's edges make unpredictable.
-        let (mut outside_n, mut passed_n) = (_mm256_setzero_si256(), _mm256_setzero_si256());
-        for r in 0..b.rows {
-            let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
-            let mut e = l.row_e;
-            for (g, a) in ax.iter().enumerate().take(b.groups) {
-                let outside = _mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), 31);
-                let lo = _mm256_cvtpd_ps(_mm256_add_pd(a[0], row));
-                let hi = _mm256_cvtpd_ps(_mm256_add_pd(a[1], row));
-                let z = _mm256_set_m128(hi, lo);
-                let i = r * stride + GROUP * g;
-                let p = depth.as_mut_ptr().add(i);
-                let old = _mm256_loadu_ps(p);
-                let pass = _mm256_andnot_ps(_mm256_castsi256_ps(outside), _mm256_cmp_ps(z, old, _CMP_LT_OQ));
-                // Full stores of blends over the old values, in assembly: the compiler
-                // fuses a blend over a load from the same place into a masked store,
-                // which made this kernel nearly twice as slow on AMD's Zen 3.
-                let v = _mm256_blendv_ps(old, z, pass);
-                asm!("vmovups [{p}], {v}", p = in(reg) p, v = in(ymm_reg) v, options(nostack, preserves_flags));
-                if !ids.is_null() {
-                    let q = ids.add(i).cast::<f32>();
-                    let v = _mm256_blendv_ps(_mm256_loadu_ps(q), id, pass);
-                    asm!("vmovups [{q}], {v}", q = in(reg) q, v = in(ymm_reg) v, options(nostack, preserves_flags));
+        let visited = if b.rows > 2 * SEGMENT {
+            segments(b, &l, &mut w)
+        } else {
+            let mut row_e = l.row_e;
+            for r in 0..b.rows {
+                let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
+                let mut e = row_e;
+                for g in 0..b.groups {
+                    w.group(g, r, &e, row);
+                    for (e, &s) in e.iter_mut().zip(&l.step) {
+                        *e = _mm256_add_epi32(*e, s);
+                    }
                 }
-                outside_n = _mm256_sub_epi32(outside_n, outside);
-                passed_n = _mm256_sub_epi32(passed_n, _mm256_castps_si256(pass));
-                for (e, &s) in e.iter_mut().zip(&l.step) {
-                    *e = _mm256_add_epi32(*e, s);
+                for (e, &d) in row_e.iter_mut().zip(&l.dy) {
+                    *e = _mm256_add_epi32(*e, d);
                 }
             }
-            next_row(&mut l);
-        }
-        let visited = (b.rows * b.groups * GROUP) as u32;
-        SpanCount { covered: visited - sum(outside_n), passed: sum(passed_n) }
+            b.rows * b.groups
+        };
+        SpanCount { covered: (visited * GROUP) as u32 - sum(w.outside), passed: sum(w.passed) }
     }
+
+    /// Rows per segment (see [`segments`]).
+    const SEGMENT: usize = 8;
+
+    /// Walks a tall block in segments of a group by [`SEGMENT`] rows, skipping those the
+    /// triangle misses: a branch per segment, not per group (whose coverage the edges
+    /// make unpredictable), and for short blocks not worth its set-up. An edge's largest
+    /// value over a segment is at the corner toward which it grows; lane g holds it for
+    /// group g. Returns the groups visited.
+    #[inline(always)]
+    unsafe fn segments(b: &Block, l: &Lanes, w: &mut Writer<'_>) -> usize {
+        let mut rz = [0.0; MAX_ROWS];
+        for (r, z) in rz.iter_mut().enumerate().take(b.rows) {
+            *z = b.z.row(b.py + r as i32);
+        }
+        // Each group's edge values on the block's first row.
+        let mut ge = [[_mm256_setzero_si256(); 3]; MAX_GROUPS];
+        let mut e = l.row_e;
+        for g in ge.iter_mut().take(b.groups) {
+            *g = e;
+            for (e, &s) in e.iter_mut().zip(&l.step) {
+                *e = _mm256_add_epi32(*e, s);
+            }
+        }
+        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut corner = [_mm256_setzero_si256(); 3];
+        for (c, (&e, &dx)) in corner.iter_mut().zip(b.edges.iter().zip(&b.dx)) {
+            // Corners are samples within the block's reach, where i32 values are exact.
+            let across = e.wrapping_add(7 * dx.max(0));
+            *c = _mm256_add_epi32(_mm256_set1_epi32(across), _mm256_mullo_epi32(lane, _mm256_set1_epi32(8 * dx)));
+        }
+        let groups = (1u32 << b.groups) - 1;
+        let (mut visited, mut down) = (0, [_mm256_setzero_si256(); 3]);
+        for r0 in (0..b.rows).step_by(SEGMENT) {
+            let n = (b.rows - r0).min(SEGMENT);
+            let mut reached = groups;
+            for (&c, &dy) in corner.iter().zip(&b.dy) {
+                let top = _mm256_add_epi32(c, _mm256_set1_epi32((n as i32 - 1) * dy.max(0)));
+                reached &= !(_mm256_movemask_ps(_mm256_castsi256_ps(top)) as u32);
+            }
+            while reached != 0 {
+                let g = reached.trailing_zeros() as usize;
+                reached &= reached - 1;
+                visited += n;
+                let mut e = ge[g];
+                for (e, &d) in e.iter_mut().zip(&down) {
+                    *e = _mm256_add_epi32(*e, d);
+                }
+                w.column(g, e, &rz, r0..r0 + n);
+            }
+            for k in 0..3 {
+                let rows = _mm256_set1_epi32(SEGMENT as i32 * b.dy[k]);
+                corner[k] = _mm256_add_epi32(corner[k], rows);
+                down[k] = _mm256_add_epi32(down[k], rows);
+            }
+        }
+        visited
+    }
+
+    /// The depth kernel's state: per-block terms, buffers and per-lane counts.
+    struct Writer<'a> {
+        ax: &'a [[__m256d; 2]; MAX_GROUPS],
+        dy: [__m256i; 3],
+        depth: *mut f32,
+        stride: usize,
+        ids: *mut u32,
+        id: __m256,
+        /// Per-lane counts of samples outside and passing (each mask lane is −1).
+        outside: __m256i,
+        passed: __m256i,
+    }
+
+    impl Writer<'_> {
+        /// Group `g` on `rows`, from its edge values `e` on the first: no branch per
+        /// group (the stores are full, of blends over the old values).
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        unsafe fn column(&mut self, g: usize, mut e: [__m256i; 3], rz: &[f64; MAX_ROWS], rows: std::ops::Range<usize>) {
+            for r in rows {
+                self.group(g, r, &e, _mm256_set1_pd(rz[r]));
+                for (e, &d) in e.iter_mut().zip(&self.dy) {
+                    *e = _mm256_add_epi32(*e, d);
+                }
+            }
+        }
+
+        /// Group `g` of row `r`, with edge values `e`: no branch (the stores are full, of
+        /// blends over the old values).
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        unsafe fn group(&mut self, g: usize, r: usize, e: &[__m256i; 3], row: __m256d) {
+            let a = &self.ax[g];
+            let outside = _mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), 31);
+            let lo = _mm256_cvtpd_ps(_mm256_add_pd(a[0], row));
+            let hi = _mm256_cvtpd_ps(_mm256_add_pd(a[1], row));
+            let z = _mm256_set_m128(hi, lo);
+            let i = r * self.stride + GROUP * g;
+            let p = self.depth.add(i);
+            let old = load!(p);
+            let pass = _mm256_andnot_ps(_mm256_castsi256_ps(outside), _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+            _mm256_storeu_ps(p, _mm256_blendv_ps(old, z, pass));
+            if !self.ids.is_null() {
+                let q = self.ids.add(i).cast::<f32>();
+                _mm256_storeu_ps(q, _mm256_blendv_ps(load!(q), self.id, pass));
+            }
+            self.outside = _mm256_sub_epi32(self.outside, outside);
+            self.passed = _mm256_sub_epi32(self.passed, _mm256_castps_si256(pass));
+        }
+    }
+
+    /// Loads eight values in assembly, opaque to the compiler, which would fuse a blend
+    /// over a plain load and a store to the same place into a masked store (which made
+    /// the depth kernel nearly twice as slow on AMD's Zen 3).
+    macro_rules! load {
+        ($p:expr) => {{
+            let v: __m256;
+            asm!("vmovups {v}, [{p}]", p = in(reg) $p, v = out(ymm_reg) v, options(pure, readonly, nostack, preserves_flags));
+            v
+        }};
+    }
+    use load;
 
     /// The sum of the eight lanes.
     #[inline(always)]
@@ -409,7 +525,7 @@ fn has_avx512() -> bool {
 /// user data.
 fn assert_fits(b: &Block, stride: usize, depth: &[f32], ids: &Option<(&mut [u32], u32)>) {
     let n = reach(b, stride);
-    assert!(b.groups <= MAX_GROUPS, "block wider than a tile");
+    assert!(b.groups <= MAX_GROUPS && b.rows <= MAX_ROWS, "block larger than a tile");
     assert!(depth.len() >= n && ids.as_ref().is_none_or(|v| v.0.len() >= n), "block beyond its buffer");
 }
 
@@ -521,7 +637,8 @@ mod tests {
             (seed >> 33) as i32
         };
         for case in 0..500 {
-            let (groups, rows) = ((next() % MAX_GROUPS as i32 + 1) as usize, (next() % 9) as usize);
+            // Tall blocks too, which the AVX2 kernel walks in segments.
+            let (groups, rows) = ((next() % MAX_GROUPS as i32 + 1) as usize, (next() % 40) as usize);
             let stride = GROUP * groups + (next() % 3 * 8) as usize;
             let b = Block {
                 edges: [next() % 20000 - 10000, next() % 20000 - 10000, next() % 20000 - 10000],
