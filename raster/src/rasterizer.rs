@@ -645,6 +645,7 @@ impl Rasterizer {
         let ctx = SetupContext { gbuffer: false, ..self.context(true) };
         let (mut poly, mut projected) =
             (std::mem::take(&mut self.scratch.poly), std::mem::take(&mut self.scratch.poly_projected));
+        let tri = [&tri[0], &tri[1], &tri[2]];
         setup_triangle(&ctx, tri, None, (&mut poly, &mut projected), &mut uncounted, |st, _| self.query_tris.push(st));
         (self.scratch.poly, self.scratch.poly_projected) = (poly, projected);
     }
@@ -851,10 +852,12 @@ fn setup_draw(
             out.stats.triangles += 1;
             continue;
         }
-        let tri = t.map(|i| scratch.verts[i as usize]);
+        // References, not copies: copying the small structs through the stack cost
+        // store-forwarding stalls (written in 8-byte parts, read in 16).
+        let tri = t.map(|i| &scratch.verts[i as usize]);
         // Inside the viewport's frustum is inside the clipper's guard band: no clipping,
         // and the vertices' projections are those computed with their transforms.
-        let projected = (codes[0] | codes[1] | codes[2] == 0).then(|| t.map(|i| scratch.projected[i as usize]));
+        let projected = (codes[0] | codes[1] | codes[2] == 0).then(|| t.map(|i| &scratch.projected[i as usize]));
         let normal = if ctx.gbuffer {
             let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
             (b - a).cross(c - a).normalize_or_zero()
@@ -889,8 +892,8 @@ fn setup_draw(
 /// holds the clipped polygon and its projections otherwise.
 fn setup_triangle(
     ctx: &SetupContext,
-    tri: [ClipVertex; 3],
-    projected: Option<[Projected; 3]>,
+    tri: [&ClipVertex; 3],
+    projected: Option<[&Projected; 3]>,
     clip: (&mut Vec<ClipVertex>, &mut Vec<Projected>),
     stats: &mut RasterStats,
     mut emit: impl FnMut(ScreenTri, AttrPlanes),
@@ -900,18 +903,21 @@ fn setup_triangle(
         stats.nan_triangles += 1;
         return;
     }
-    let (poly, proj): (&[ClipVertex], &[Projected]) = match &projected {
-        Some(p) => (&tri, p),
+    let (poly, proj) = clip;
+    let corners = match projected {
+        Some(_) => 3,
         None => {
-            let (poly, proj) = clip;
-            clip_triangle(tri, guard(ctx.width, ctx.height), poly);
+            clip_triangle(tri.map(|v| *v), guard(ctx.width, ctx.height), poly);
             proj.clear();
             proj.extend(poly.iter().map(|v| project(v, ctx.width, ctx.height)));
-            (poly, proj)
+            poly.len()
         }
     };
-    for k in 1..poly.len().saturating_sub(1) {
-        let (p, v) = ([&proj[0], &proj[k], &proj[k + 1]], [&poly[0], &poly[k], &poly[k + 1]]);
+    for k in 1..corners.saturating_sub(1) {
+        let (p, v) = match projected {
+            Some(p) => (p, tri),
+            None => ([&proj[0], &proj[k], &proj[k + 1]], [&poly[0], &poly[k], &poly[k + 1]]),
+        };
         match setup_projected(p, v, ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
             Ok((st, planes)) => emit(st, planes),
             Err(Rejected::BackFacing) => stats.culled_triangles += 1,
