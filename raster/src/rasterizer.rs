@@ -927,15 +927,14 @@ fn setup_triangle(
 }
 
 /// Which frustum planes (of the viewport itself) a clip-space point lies beyond, one bit
-/// each; NaN lies beyond none (the NaN check comes later).
+/// each (x, y, z beyond +w in bits 0–2; x, y beyond −w and z below 0 in bits 3–5), by
+/// two vector compares; NaN lies beyond none (the NaN check comes later).
 #[inline(always)]
 fn outcode(p: glam::Vec4) -> u8 {
-    (p.x > p.w) as u8
-        | ((p.x < -p.w) as u8) << 1
-        | ((p.y > p.w) as u8) << 2
-        | ((p.y < -p.w) as u8) << 3
-        | ((p.z < 0.0) as u8) << 4
-        | ((p.z > p.w) as u8) << 5
+    let w = p.w;
+    let above = p.cmpgt(glam::Vec4::splat(w)).bitmask() & 0b111;
+    let below = p.cmplt(glam::Vec4::new(-w, -w, 0.0, f32::NEG_INFINITY)).bitmask() & 0b111;
+    (above | below << 3) as u8
 }
 
 /// The tiles a triangle's bounding box touches.

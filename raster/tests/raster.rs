@@ -168,6 +168,26 @@ fn depth_matches_the_analytic_plane() {
 }
 
 #[test]
+fn a_triangle_crossing_the_near_plane_inside_the_frustum_is_cut_there() {
+    // One corner lies between the eye and the near plane (0.1), inside the frustum's
+    // sides: only the near plane sends the triangle to the clipper.
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, std::f32::consts::FRAC_PI_2, 0.1, 100.0);
+    let mesh = Mesh {
+        positions: vec![Vec3::new(0.0, 0.0, -0.05), Vec3::new(-0.5, -0.3, -1.0), Vec3::new(0.5, -0.3, -1.0)],
+        triangles: vec![[0, 1, 2]],
+    };
+    let mut r = Rasterizer::new(100, 100, Channels::default());
+    r.begin_frame(cam.view(), cam.projection(1.0));
+    r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
+    let f = r.frame();
+    let at = |x: f32, y: f32| f.depth[((0.5 - 0.5 * y) * 100.0) as usize * 100 + ((0.5 + 0.5 * x) * 100.0) as usize];
+    // The sides reach z = −0.1 at 0.05/0.95 of their length, at y = −0.3·(0.05/0.95):
+    // NDC y = −0.158. Above that the triangle is nearer than the near plane.
+    assert_eq!(at(0.0, -0.1), 1.0, "the part nearer than the near plane is cut");
+    assert!(at(0.0, -0.25) < 1.0, "the rest is drawn");
+}
+
+#[test]
 fn degenerate_huge_behind_and_nan_triangles_do_not_break_anything() {
     let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
     let mut mesh = Mesh::default();
