@@ -380,30 +380,47 @@ impl Rasterizer {
     /// in order, the triangles that reach it, so every tile's bin is the same as binning
     /// one triangle after the other (depth and id draws; the G-buffer keeps `distribute`).
     fn distribute_bands(&mut self, chunks: Vec<SetUp>) {
-        let first = self.draw_tris.len();
+        let mut first = Vec::with_capacity(chunks.len());
+        let mut n = self.draw_tris.len();
         for out in &chunks {
-            self.draw_tris.extend_from_slice(&out.tris);
+            first.push(n);
+            n += out.tris.len();
             self.stats += out.stats;
         }
-        let new = &self.draw_tris[first..];
         let tiles_x = self.tiles_x as usize;
         let rows = self.tiles.len() / tiles_x;
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
-        self.tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
-            let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
-            for (i, st) in new.iter().enumerate() {
-                let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
-                if ty1 < row0 || ty0 >= row1 {
-                    continue;
+        let (arena, tiles) = (&mut self.draw_tris, &mut self.tiles);
+        // The copy into the frame's arena runs beside the binning, which reads the
+        // chunks themselves: done first and alone, it was a serial part of the frame.
+        rayon::join(
+            || {
+                for out in &chunks {
+                    arena.extend_from_slice(&out.tris);
                 }
-                let (tx0, tx1) = ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
-                for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
-                    for tx in tx0..=tx1 {
-                        band[(ty - row0) as usize * tiles_x + tx].bin.push(Item::draw((first + i) as u32, st));
+            },
+            || {
+                tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
+                    let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
+                    for (out, &first) in chunks.iter().zip(&first) {
+                        for (i, st) in out.tris.iter().enumerate() {
+                            let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
+                            if ty1 < row0 || ty0 >= row1 {
+                                continue;
+                            }
+                            let (tx0, tx1) =
+                                ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
+                            for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
+                                for tx in tx0..=tx1 {
+                                    let item = Item::draw((first + i) as u32, st);
+                                    band[(ty - row0) as usize * tiles_x + tx].bin.push(item);
+                                }
+                            }
+                        }
                     }
-                }
-            }
-        });
+                })
+            },
+        );
         for (i, t) in self.tiles.iter_mut().enumerate() {
             if !t.queued && !t.bin.is_empty() {
                 t.queued = true;
