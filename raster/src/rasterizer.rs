@@ -475,11 +475,7 @@ impl Rasterizer {
         }
         let start = self.query_tris.len() as u32;
         for b in boxes {
-            let c = b.corners().map(|p| ClipVertex { pos: self.view_proj * p.extend(1.0), attr: [0.0; 3] });
-            for q in BOX_QUADS {
-                self.push_query_triangle([c[q[0]], c[q[1]], c[q[2]]]);
-                self.push_query_triangle([c[q[0]], c[q[2]], c[q[3]]]);
-            }
+            self.push_query_box(b);
         }
         let tris = start..self.query_tris.len() as u32;
         let z_min = self.query_tris[tris.start as usize..tris.end as usize]
@@ -656,15 +652,26 @@ impl Rasterizer {
         Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x }.push(tile, item);
     }
 
-    fn push_query_triangle(&mut self, tri: [ClipVertex; 3]) {
+    /// Sets up the front faces of a box's triangles into the query arena. A box inside
+    /// the frustum skips the clipper, its corners projected once (as a draw's vertices).
+    fn push_query_box(&mut self, b: &Aabb) {
+        let c = b.corners().map(|p| ClipVertex { pos: self.view_proj * p.extend(1.0), attr: [0.0; 3] });
+        let inside = c.iter().all(|v| outcode(v.pos) == 0);
+        let projected = inside.then(|| c.map(|v| project(&v, self.width, self.height)));
         // Query boxes do not count as drawn triangles.
         let mut uncounted = RasterStats::default();
         let ctx = SetupContext { gbuffer: false, ..self.context(true) };
-        let (mut poly, mut projected) =
+        let (mut poly, mut poly_projected) =
             (std::mem::take(&mut self.scratch.poly), std::mem::take(&mut self.scratch.poly_projected));
-        let tri = [&tri[0], &tri[1], &tri[2]];
-        setup_triangle(&ctx, tri, None, (&mut poly, &mut projected), &mut uncounted, |st, _| self.query_tris.push(st));
-        (self.scratch.poly, self.scratch.poly_projected) = (poly, projected);
+        for q in BOX_QUADS {
+            for [i, j, k] in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+                let p = projected.as_ref().map(|p| [&p[i], &p[j], &p[k]]);
+                let (tri, tris) = ([&c[i], &c[j], &c[k]], &mut self.query_tris);
+                let clip = (&mut poly, &mut poly_projected);
+                setup_triangle(&ctx, tri, p, clip, &mut uncounted, |st, _| tris.push(st));
+            }
+        }
+        (self.scratch.poly, self.scratch.poly_projected) = (poly, poly_projected);
     }
 }
 

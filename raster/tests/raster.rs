@@ -188,6 +188,24 @@ fn a_triangle_crossing_the_near_plane_inside_the_frustum_is_cut_there() {
 }
 
 #[test]
+fn a_query_box_crossing_the_near_plane_is_clipped_there() {
+    // The eye looks down the box's axis: of its faces only the front one faces it, and
+    // that face is nearer than the near plane (0.1), so clipped away it leaves nothing.
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, std::f32::consts::FRAC_PI_2, 0.1, 100.0);
+    let mut r = Rasterizer::new(100, 100, Channels::default());
+    r.begin_frame(cam.view(), cam.projection(1.0));
+    let wall = Mesh {
+        positions: vec![Vec3::new(-5.0, -5.0, -1.0), Vec3::new(5.0, -5.0, -1.0), Vec3::new(0.0, 5.0, -1.0)],
+        triangles: vec![[0, 1, 2]],
+    };
+    r.draw(&wall, &Mat4::IDENTITY, None, 0, 0, false);
+    let crossing = r.query(&[Aabb::new(Vec3::new(-0.02, -0.02, -0.5), Vec3::new(0.02, 0.02, -0.05))], QueryMode::Count);
+    let beyond = r.query(&[Aabb::new(Vec3::new(-0.02, -0.02, -0.6), Vec3::new(0.02, 0.02, -0.15))], QueryMode::Count);
+    assert_eq!(r.result(crossing), 0, "the front face lies before the near plane");
+    assert!(r.result(beyond) > 0, "moved past the near plane, its front face is seen");
+}
+
+#[test]
 fn degenerate_huge_behind_and_nan_triangles_do_not_break_anything() {
     let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
     let mut mesh = Mesh::default();
