@@ -226,13 +226,17 @@ mod avx2 {
             let eight = _mm256_set1_pd(8.0);
             x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
         }
+        let (ids, id) = match ids {
+            Some((ids, id)) => (ids.as_mut_ptr(), id),
+            None => (std::ptr::null_mut(), 0),
+        };
         let mut w = Writer {
             ax: &ax,
             dy: l.dy,
             depth: depth.as_mut_ptr(),
             stride,
-            ids: ids.as_ref().map_or(std::ptr::null_mut(), |(ids, _)| ids.as_ptr().cast_mut()),
-            id: _mm256_castsi256_ps(_mm256_set1_epi32(ids.as_ref().map_or(0, |i| i.1) as i32)),
+            ids,
+            id: _mm256_castsi256_ps(_mm256_set1_epi32(id as i32)),
             outside: _mm256_setzero_si256(),
             passed: _mm256_setzero_si256(),
         };
