@@ -216,6 +216,21 @@ mod avx2 {
         stride: usize,
         ids: Option<(&mut [u32], u32)>,
     ) -> SpanCount {
+        // One loop with ids and one without: no test of the id buffer in every group.
+        match ids {
+            Some((ids, id)) => depth_walk::<true>(b, depth.as_mut_ptr(), stride, ids.as_mut_ptr(), id),
+            None => depth_walk::<false>(b, depth.as_mut_ptr(), stride, std::ptr::null_mut(), 0),
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn depth_walk<const IDS: bool>(
+        b: &Block,
+        depth: *mut f32,
+        stride: usize,
+        ids: *mut u32,
+        id: u32,
+    ) -> SpanCount {
         let l = lanes(b);
         // The x term of each group's depths is the same on every row (and a row's y term
         // on every group): one product per group and block (the sum is rounded as before).
@@ -226,29 +241,25 @@ mod avx2 {
             let eight = _mm256_set1_pd(8.0);
             x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
         }
-        let (ids, id) = match ids {
-            Some((ids, id)) => (ids.as_mut_ptr(), id),
-            None => (std::ptr::null_mut(), 0),
-        };
-        let mut w = Writer {
-            ax: &ax,
+        let ax = &ax[..b.groups];
+        let mut w = Writer::<IDS> {
             dy: l.dy,
-            depth: depth.as_mut_ptr(),
+            depth,
             stride,
             ids,
             id: _mm256_castsi256_ps(_mm256_set1_epi32(id as i32)),
-            outside: _mm256_setzero_si256(),
+            inside: _mm256_setzero_si256(),
             passed: _mm256_setzero_si256(),
         };
-        let visited = if b.rows > 2 * SEGMENT {
-            segments(b, &l, &mut w)
+        if b.rows > 2 * SEGMENT {
+            segments(b, &l, ax, &mut w);
         } else {
             let mut row_e = l.row_e;
             for r in 0..b.rows {
                 let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
                 let mut e = row_e;
-                for g in 0..b.groups {
-                    w.group(g, r, &e, row);
+                for (g, a) in ax.iter().enumerate() {
+                    w.group(a, r * stride + GROUP * g, &e, row);
                     for (e, &s) in e.iter_mut().zip(&l.step) {
                         *e = _mm256_add_epi32(*e, s);
                     }
@@ -257,9 +268,8 @@ mod avx2 {
                     *e = _mm256_add_epi32(*e, d);
                 }
             }
-            b.rows * b.groups
-        };
-        SpanCount { covered: (visited * GROUP) as u32 - sum(w.outside), passed: sum(w.passed) }
+        }
+        SpanCount { covered: sum(w.inside), passed: sum(w.passed) }
     }
 
     /// Rows per segment (see [`segments`]).
@@ -269,9 +279,9 @@ mod avx2 {
     /// triangle misses: a branch per segment, not per group (whose coverage the edges
     /// make unpredictable), and for short blocks not worth its set-up. An edge's largest
     /// value over a segment is at the corner toward which it grows; lane g holds it for
-    /// group g. Returns the groups visited.
+    /// group g.
     #[inline(always)]
-    unsafe fn segments(b: &Block, l: &Lanes, w: &mut Writer<'_>) -> usize {
+    unsafe fn segments<const IDS: bool>(b: &Block, l: &Lanes, ax: &[[__m256d; 2]], w: &mut Writer<IDS>) {
         let mut rz = [0.0; MAX_ROWS];
         for (r, z) in rz.iter_mut().enumerate().take(b.rows) {
             *z = b.z.row(b.py + r as i32);
@@ -293,7 +303,7 @@ mod avx2 {
             *c = _mm256_add_epi32(_mm256_set1_epi32(across), _mm256_mullo_epi32(lane, _mm256_set1_epi32(8 * dx)));
         }
         let groups = (1u32 << b.groups) - 1;
-        let (mut visited, mut down) = (0, [_mm256_setzero_si256(); 3]);
+        let mut down = [_mm256_setzero_si256(); 3];
         for r0 in (0..b.rows).step_by(SEGMENT) {
             let n = (b.rows - r0).min(SEGMENT);
             let mut reached = groups;
@@ -304,12 +314,11 @@ mod avx2 {
             while reached != 0 {
                 let g = reached.trailing_zeros() as usize;
                 reached &= reached - 1;
-                visited += n;
                 let mut e = ge[g];
                 for (e, &d) in e.iter_mut().zip(&down) {
                     *e = _mm256_add_epi32(*e, d);
                 }
-                w.column(g, e, &rz, r0..r0 + n);
+                w.column(&ax[g], r0 * w.stride + GROUP * g, e, &rz[r0..r0 + n]);
             }
             for k in 0..3 {
                 let rows = _mm256_set1_epi32(SEGMENT as i32 * b.dy[k]);
@@ -317,56 +326,54 @@ mod avx2 {
                 down[k] = _mm256_add_epi32(down[k], rows);
             }
         }
-        visited
     }
 
-    /// The depth kernel's state: per-block terms, buffers and per-lane counts.
-    struct Writer<'a> {
-        ax: &'a [[__m256d; 2]; MAX_GROUPS],
+    /// The depth kernel's state: buffers, the edge steps per row and per-lane counts;
+    /// with `IDS`, the id buffer is written too.
+    struct Writer<const IDS: bool> {
         dy: [__m256i; 3],
         depth: *mut f32,
         stride: usize,
         ids: *mut u32,
         id: __m256,
-        /// Per-lane counts of samples outside and passing (each mask lane is −1).
-        outside: __m256i,
+        /// Per-lane counts of samples inside and passing (each mask lane is −1).
+        inside: __m256i,
         passed: __m256i,
     }
 
-    impl Writer<'_> {
-        /// Group `g` on `rows`, from its edge values `e` on the first: no branch per
-        /// group (the stores are full, of blends over the old values).
+    impl<const IDS: bool> Writer<IDS> {
+        /// One group on consecutive rows from buffer index `i`, with x terms `a`, edge
+        /// values `e` on the first row and the rows' y terms `rz`.
         #[inline]
         #[target_feature(enable = "avx2")]
-        unsafe fn column(&mut self, g: usize, mut e: [__m256i; 3], rz: &[f64; MAX_ROWS], rows: std::ops::Range<usize>) {
-            for r in rows {
-                self.group(g, r, &e, _mm256_set1_pd(rz[r]));
+        unsafe fn column(&mut self, a: &[__m256d; 2], mut i: usize, mut e: [__m256i; 3], rz: &[f64]) {
+            for &z in rz {
+                self.group(a, i, &e, _mm256_set1_pd(z));
                 for (e, &d) in e.iter_mut().zip(&self.dy) {
                     *e = _mm256_add_epi32(*e, d);
                 }
+                i += self.stride;
             }
         }
 
-        /// Group `g` of row `r`, with edge values `e`: no branch (the stores are full, of
-        /// blends over the old values).
+        /// The group at buffer index `i`, with x terms `a`, edge values `e` and the row's
+        /// y term: no branch (the stores are full, of blends over the old values).
         #[inline]
         #[target_feature(enable = "avx2")]
-        unsafe fn group(&mut self, g: usize, r: usize, e: &[__m256i; 3], row: __m256d) {
-            let a = &self.ax[g];
-            let outside = _mm256_srai_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), 31);
+        unsafe fn group(&mut self, a: &[__m256d; 2], i: usize, e: &[__m256i; 3], row: __m256d) {
+            let inside = _mm256_cmpgt_epi32(_mm256_or_si256(_mm256_or_si256(e[0], e[1]), e[2]), _mm256_set1_epi32(-1));
             let lo = _mm256_cvtpd_ps(_mm256_add_pd(a[0], row));
             let hi = _mm256_cvtpd_ps(_mm256_add_pd(a[1], row));
             let z = _mm256_set_m128(hi, lo);
-            let i = r * self.stride + GROUP * g;
             let p = self.depth.add(i);
             let old = load!(p);
-            let pass = _mm256_andnot_ps(_mm256_castsi256_ps(outside), _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+            let pass = _mm256_and_ps(_mm256_castsi256_ps(inside), _mm256_cmp_ps(z, old, _CMP_LT_OQ));
             _mm256_storeu_ps(p, _mm256_blendv_ps(old, z, pass));
-            if !self.ids.is_null() {
+            if IDS {
                 let q = self.ids.add(i).cast::<f32>();
                 _mm256_storeu_ps(q, _mm256_blendv_ps(load!(q), self.id, pass));
             }
-            self.outside = _mm256_sub_epi32(self.outside, outside);
+            self.inside = _mm256_sub_epi32(self.inside, inside);
             self.passed = _mm256_sub_epi32(self.passed, _mm256_castps_si256(pass));
         }
     }
