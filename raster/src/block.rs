@@ -251,21 +251,23 @@ mod avx2 {
             inside: _mm256_setzero_si256(),
             passed: _mm256_setzero_si256(),
         };
+        // Each row's y term, read by every group of the row.
+        let mut rz = [0.0; MAX_ROWS];
+        for (r, z) in rz.iter_mut().enumerate().take(b.rows) {
+            *z = b.z.row(b.py + r as i32);
+        }
+        let rz = &rz[..b.rows];
         if b.rows > 2 * SEGMENT {
-            segments(b, &l, ax, &mut w);
+            segments(b, &l, ax, rz, &mut w);
         } else {
-            let mut row_e = l.row_e;
-            for r in 0..b.rows {
-                let row = _mm256_set1_pd(b.z.row(b.py + r as i32));
-                let mut e = row_e;
-                for (g, a) in ax.iter().enumerate() {
-                    w.group(a, r * stride + GROUP * g, &e, row);
-                    for (e, &s) in e.iter_mut().zip(&l.step) {
-                        *e = _mm256_add_epi32(*e, s);
-                    }
-                }
-                for (e, &d) in row_e.iter_mut().zip(&l.dy) {
-                    *e = _mm256_add_epi32(*e, d);
+            // Column by column: a row's y term is then one load, and the loop keeps its
+            // edge values in registers (walked by rows, it spent more per row than per
+            // group on 10-pixel triangles).
+            let mut e = l.row_e;
+            for (g, a) in ax.iter().enumerate() {
+                w.column(a, GROUP * g, e, rz);
+                for (e, &s) in e.iter_mut().zip(&l.step) {
+                    *e = _mm256_add_epi32(*e, s);
                 }
             }
         }
@@ -281,11 +283,7 @@ mod avx2 {
     /// value over a segment is at the corner toward which it grows; lane g holds it for
     /// group g.
     #[inline(always)]
-    unsafe fn segments<const IDS: bool>(b: &Block, l: &Lanes, ax: &[[__m256d; 2]], w: &mut Writer<IDS>) {
-        let mut rz = [0.0; MAX_ROWS];
-        for (r, z) in rz.iter_mut().enumerate().take(b.rows) {
-            *z = b.z.row(b.py + r as i32);
-        }
+    unsafe fn segments<const IDS: bool>(b: &Block, l: &Lanes, ax: &[[__m256d; 2]], rz: &[f64], w: &mut Writer<IDS>) {
         // Each group's edge values on the block's first row.
         let mut ge = [[_mm256_setzero_si256(); 3]; MAX_GROUPS];
         let mut e = l.row_e;
