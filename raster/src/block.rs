@@ -257,8 +257,22 @@ mod avx2 {
             *z = b.z.row(b.py + r as i32);
         }
         let rz = &rz[..b.rows];
-        if b.rows > 2 * SEGMENT {
-            segments(b, &l, ax, rz, &mut w);
+        if b.rows > TALL {
+            let (lo, hi) = column_rows(b);
+            let mut e = l.row_e;
+            for (g, a) in ax.iter().enumerate() {
+                let (lo, hi) = (lo[g] as usize, hi[g] as usize);
+                if lo < hi {
+                    let mut first = e;
+                    for (f, &d) in first.iter_mut().zip(&l.dy) {
+                        *f = _mm256_add_epi32(*f, _mm256_mullo_epi32(_mm256_set1_epi32(lo as i32), d));
+                    }
+                    w.column(a, lo * stride + GROUP * g, first, &rz[lo..hi]);
+                }
+                for (e, &s) in e.iter_mut().zip(&l.step) {
+                    *e = _mm256_add_epi32(*e, s);
+                }
+            }
         } else {
             // Column by column: a row's y term is then one load, and the loop keeps its
             // edge values in registers (walked by rows, it spent more per row than per
@@ -274,56 +288,47 @@ mod avx2 {
         SpanCount { covered: sum(w.inside), passed: sum(w.passed) }
     }
 
-    /// Rows per segment (see [`segments`]).
-    const SEGMENT: usize = 8;
+    /// Blocks taller than this are walked only over the rows each group can reach (see
+    /// [`column_rows`]); for shorter ones that costs more than it saves.
+    const TALL: usize = 16;
 
-    /// Walks a tall block in segments of a group by [`SEGMENT`] rows, skipping those the
-    /// triangle misses: a branch per segment, not per group (whose coverage the edges
-    /// make unpredictable), and for short blocks not worth its set-up. An edge's largest
-    /// value over a segment is at the corner toward which it grows; lane g holds it for
-    /// group g.
+    /// For each group, rows `[lo, hi)` outside which it has no sample inside the
+    /// triangle. On row r an edge's largest value over the group is `C + r·dy`, at the
+    /// group's corner toward which the edge grows (`C` on the first row, exact in i32:
+    /// a sample within the block's reach); it is negative on every row before
+    /// `ceil(−C/dy)` when dy > 0, and after `floor(−C/dy)` when dy < 0. The quotient of
+    /// two exact integers in f64 rounds toward neither side of an integer, so the bounds
+    /// from the rounded quotient are never tighter than the true ones.
     #[inline(always)]
-    unsafe fn segments<const IDS: bool>(b: &Block, l: &Lanes, ax: &[[__m256d; 2]], rz: &[f64], w: &mut Writer<IDS>) {
-        // Each group's edge values on the block's first row.
-        let mut ge = [[_mm256_setzero_si256(); 3]; MAX_GROUPS];
-        let mut e = l.row_e;
-        for g in ge.iter_mut().take(b.groups) {
-            *g = e;
-            for (e, &s) in e.iter_mut().zip(&l.step) {
-                *e = _mm256_add_epi32(*e, s);
-            }
-        }
-        let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        let mut corner = [_mm256_setzero_si256(); 3];
-        for (c, (&e, &dx)) in corner.iter_mut().zip(b.edges.iter().zip(&b.dx)) {
-            // Corners are samples within the block's reach, where i32 values are exact.
-            let across = e.wrapping_add(7 * dx.max(0));
-            *c = _mm256_add_epi32(_mm256_set1_epi32(across), _mm256_mullo_epi32(lane, _mm256_set1_epi32(8 * dx)));
-        }
-        let groups = (1u32 << b.groups) - 1;
-        let mut down = [_mm256_setzero_si256(); 3];
-        for r0 in (0..b.rows).step_by(SEGMENT) {
-            let n = (b.rows - r0).min(SEGMENT);
-            let mut reached = groups;
-            for (&c, &dy) in corner.iter().zip(&b.dy) {
-                let top = _mm256_add_epi32(c, _mm256_set1_epi32((n as i32 - 1) * dy.max(0)));
-                reached &= !(_mm256_movemask_ps(_mm256_castsi256_ps(top)) as u32);
-            }
-            while reached != 0 {
-                let g = reached.trailing_zeros() as usize;
-                reached &= reached - 1;
-                let mut e = ge[g];
-                for (e, &d) in e.iter_mut().zip(&down) {
-                    *e = _mm256_add_epi32(*e, d);
-                }
-                w.column(&ax[g], r0 * w.stride + GROUP * g, e, &rz[r0..r0 + n]);
-            }
+    unsafe fn column_rows(b: &Block) -> ([i32; MAX_GROUPS], [i32; MAX_GROUPS]) {
+        let (mut lo, mut hi) = ([0i32; MAX_GROUPS], [0i32; MAX_GROUPS]);
+        let rows = _mm256_set1_pd(b.rows as f64);
+        for half in 0..b.groups.div_ceil(4) {
+            let g = _mm256_setr_pd(0.0, 1.0, 2.0, 3.0);
+            let g = _mm256_add_pd(g, _mm256_set1_pd(4.0 * half as f64));
+            let (mut first, mut last) = (_mm256_setzero_pd(), rows);
             for k in 0..3 {
-                let rows = _mm256_set1_epi32(SEGMENT as i32 * b.dy[k]);
-                corner[k] = _mm256_add_epi32(corner[k], rows);
-                down[k] = _mm256_add_epi32(down[k], rows);
+                let (dx, dy) = (b.dx[k] as f64, b.dy[k] as f64);
+                let across = b.edges[k] as f64 + 7.0 * dx.max(0.0);
+                let c = _mm256_add_pd(_mm256_set1_pd(across), _mm256_mul_pd(g, _mm256_set1_pd(8.0 * dx)));
+                if dy > 0.0 {
+                    let t = _mm256_div_pd(_mm256_sub_pd(_mm256_setzero_pd(), c), _mm256_set1_pd(dy));
+                    first = _mm256_max_pd(first, _mm256_ceil_pd(t));
+                } else if dy < 0.0 {
+                    let t = _mm256_div_pd(_mm256_sub_pd(_mm256_setzero_pd(), c), _mm256_set1_pd(dy));
+                    last = _mm256_min_pd(last, _mm256_add_pd(_mm256_floor_pd(t), _mm256_set1_pd(1.0)));
+                } else {
+                    // Constant along the column: every row or none.
+                    let outside = _mm256_cmp_pd(c, _mm256_setzero_pd(), _CMP_LT_OQ);
+                    last = _mm256_blendv_pd(last, _mm256_setzero_pd(), outside);
+                }
             }
+            last = _mm256_max_pd(last, _mm256_setzero_pd());
+            first = _mm256_min_pd(first, last);
+            _mm_storeu_si128(lo.as_mut_ptr().add(4 * half).cast(), _mm256_cvtpd_epi32(first));
+            _mm_storeu_si128(hi.as_mut_ptr().add(4 * half).cast(), _mm256_cvtpd_epi32(last));
         }
+        (lo, hi)
     }
 
     /// The depth kernel's state: buffers, the edge steps per row and per-lane counts;
@@ -646,13 +651,14 @@ mod tests {
             (seed >> 33) as i32
         };
         for case in 0..500 {
-            // Tall blocks too, which the AVX2 kernel walks in segments.
+            // Tall blocks too, where the AVX2 kernel walks only the rows each group reaches.
             let (groups, rows) = ((next() % MAX_GROUPS as i32 + 1) as usize, (next() % 40) as usize);
             let stride = GROUP * groups + (next() % 3 * 8) as usize;
             let b = Block {
                 edges: [next() % 20000 - 10000, next() % 20000 - 10000, next() % 20000 - 10000],
                 dx: [next() % 2000 - 1000, next() % 2000 - 1000, next() % 2000 - 1000],
-                dy: [next() % 2000 - 1000, next() % 2000 - 1000, next() % 2000 - 1000],
+                // Vertical edges (no change per row) are common in real meshes.
+                dy: [0; 3].map(|_| if next() % 5 == 0 { 0 } else { next() % 2000 - 1000 }),
                 z: Plane { a: (next() % 1000 - 500) as f64 * 1e-5, b: 1e-4, c: (next() % 1000) as f64 * 1e-3 },
                 px: next() % 500,
                 py: next() % 500,
