@@ -18,7 +18,7 @@ use crate::aabb::Aabb;
 use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
 use crate::clip::{clip_triangle, guard, ClipVertex};
 use crate::hiz::{depth_range, farthest};
-use crate::setup::{project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
+use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
@@ -668,7 +668,7 @@ impl Rasterizer {
                 let p = projected.as_ref().map(|p| [&p[i], &p[j], &p[k]]);
                 let (tri, tris) = ([&c[i], &c[j], &c[k]], &mut self.query_tris);
                 let clip = (&mut poly, &mut poly_projected);
-                setup_triangle(&ctx, tri, p, clip, &mut uncounted, |st, _| tris.push(st));
+                setup_triangle(&ctx, tri, p, clip, &mut uncounted, |st, _, _| tris.push(st));
             }
         }
         (self.scratch.poly, self.scratch.poly_projected) = (poly, poly_projected);
@@ -888,21 +888,20 @@ fn setup_draw(
         } else {
             Vec3::ZERO
         };
-        let shade = Shading {
-            object: call.object,
-            material: call.material,
-            normal,
-            planes: AttrPlanes::default(),
-            dynamic: call.previous.is_some(),
-        };
         let (tris, shading) = (&mut out.tris, &mut out.shading);
         let clip = (&mut scratch.poly, &mut scratch.poly_projected);
-        setup_triangle(ctx, tri, projected, clip, &mut out.stats, |mut st, planes| {
+        setup_triangle(ctx, tri, projected, clip, &mut out.stats, |mut st, p, v| {
             st.object = call.object;
             st.draw = draw;
             tris.push(st);
             if ctx.gbuffer {
-                shading.push(Shading { planes, ..shade });
+                shading.push(Shading {
+                    object: call.object,
+                    material: call.material,
+                    normal,
+                    planes: attr_planes(p, v),
+                    dynamic: call.previous.is_some(),
+                });
             }
         });
     }
@@ -911,7 +910,8 @@ fn setup_draw(
     }
 }
 
-/// Clips and sets up one triangle, handing each resulting screen triangle to `emit`.
+/// Clips and sets up one triangle, handing each resulting screen triangle to `emit` with
+/// the projections and vertices it came from.
 /// `projected`: the vertices' projections when the triangle needs no clipping; `clip`
 /// holds the clipped polygon and its projections otherwise.
 fn setup_triangle(
@@ -920,7 +920,7 @@ fn setup_triangle(
     projected: Option<[&Projected; 3]>,
     clip: (&mut Vec<ClipVertex>, &mut Vec<Projected>),
     stats: &mut RasterStats,
-    mut emit: impl FnMut(ScreenTri, AttrPlanes),
+    mut emit: impl FnMut(ScreenTri, [&Projected; 3], [&ClipVertex; 3]),
 ) {
     stats.triangles += 1;
     if tri.iter().any(|v| !v.pos.is_finite()) {
@@ -942,8 +942,8 @@ fn setup_triangle(
             Some(p) => (p, tri),
             None => ([&proj[0], &proj[k], &proj[k + 1]], [&poly[0], &poly[k], &poly[k + 1]]),
         };
-        match setup_projected(p, v, ctx.width, ctx.height, ctx.cull_back, ctx.gbuffer) {
-            Ok((st, planes)) => emit(st, planes),
+        match setup_projected(p, ctx.width, ctx.height, ctx.cull_back) {
+            Ok(st) => emit(st, p, v),
             Err(Rejected::BackFacing) => stats.culled_triangles += 1,
             Err(Rejected::Degenerate | Rejected::Offscreen) => {}
         }

@@ -172,26 +172,13 @@ pub fn project(v: &ClipVertex, width: u32, height: u32) -> Projected {
 
 /// Sets up one triangle of already clipped clip-space vertices for a `width` × `height`
 /// viewport. With `cull_back`, triangles facing away (clockwise in NDC) are rejected.
-pub fn setup(
-    v: [&ClipVertex; 3],
-    width: u32,
-    height: u32,
-    cull_back: bool,
-    attrs: bool,
-) -> Result<(ScreenTri, AttrPlanes), Rejected> {
+pub fn setup(v: [&ClipVertex; 3], width: u32, height: u32, cull_back: bool) -> Result<ScreenTri, Rejected> {
     let p = v.map(|v| project(v, width, height));
-    setup_projected([&p[0], &p[1], &p[2]], v, width, height, cull_back, attrs)
+    setup_projected([&p[0], &p[1], &p[2]], width, height, cull_back)
 }
 
-/// [`setup`] of vertices already projected (`p`, from `v`).
-pub fn setup_projected(
-    p: [&Projected; 3],
-    v: [&ClipVertex; 3],
-    width: u32,
-    height: u32,
-    cull_back: bool,
-    attrs: bool,
-) -> Result<(ScreenTri, AttrPlanes), Rejected> {
+/// [`setup`] of vertices already projected.
+pub fn setup_projected(p: [&Projected; 3], width: u32, height: u32, cull_back: bool) -> Result<ScreenTri, Rejected> {
     let (fx, fy, z) = ([p[0].fx, p[1].fx, p[2].fx], [p[0].fy, p[1].fy, p[2].fy], [p[0].z, p[1].z, p[2].z]);
     // Twice the signed area in y-down screen space; counter-clockwise in NDC is negative.
     let area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fx[2] - fx[0]) * (fy[1] - fy[0]);
@@ -226,30 +213,33 @@ pub fn setup_projected(
         return Err(Rejected::Offscreen);
     }
     let small = crate::block::is_small(hi_x - lo_x, hi_y - lo_y, SUBPIXEL_BITS);
-    let to_pixels = 1.0 / ONE as f64;
-    let through = Planes::new(
-        [fx[0] as f64 * to_pixels, fx[1] as f64 * to_pixels, fx[2] as f64 * to_pixels],
-        [fy[0] as f64 * to_pixels, fy[1] as f64 * to_pixels, fy[2] as f64 * to_pixels],
-    );
-    let tri = ScreenTri {
+    Ok(ScreenTri {
         edges,
         bbox,
-        z: through.plane(z),
+        z: through(p).plane(z),
         z_min: z[0].min(z[1]).min(z[2]) as f32,
         object: u32::MAX,
         draw: u32::MAX,
         small,
-    };
-    let planes = if attrs {
-        let inv_w = [1.0 / v[0].pos.w as f64, 1.0 / v[1].pos.w as f64, 1.0 / v[2].pos.w as f64];
-        AttrPlanes {
-            inv_w: through.plane(inv_w),
-            motion_w: std::array::from_fn(|k| through.plane([0, 1, 2].map(|i| v[i].attr[k] as f64 * inv_w[i]))),
-        }
-    } else {
-        AttrPlanes::default()
-    };
-    Ok((tri, planes))
+    })
+}
+
+/// The planes through the three projected positions.
+#[inline(always)]
+fn through(p: [&Projected; 3]) -> Planes {
+    let to_pixels = 1.0 / ONE as f64;
+    Planes::new(p.map(|p| p.fx as f64 * to_pixels), p.map(|p| p.fy as f64 * to_pixels))
+}
+
+/// The G-buffer's attribute planes of a triangle set up from the projections `p` of
+/// the vertices `v` (only G-buffer draws need them, so depth and id draws skip them).
+pub fn attr_planes(p: [&Projected; 3], v: [&ClipVertex; 3]) -> AttrPlanes {
+    let through = through(p);
+    let inv_w = [1.0 / v[0].pos.w as f64, 1.0 / v[1].pos.w as f64, 1.0 / v[2].pos.w as f64];
+    AttrPlanes {
+        inv_w: through.plane(inv_w),
+        motion_w: std::array::from_fn(|k| through.plane([0, 1, 2].map(|i| v[i].attr[k] as f64 * inv_w[i]))),
+    }
 }
 
 #[cfg(test)]

@@ -250,7 +250,7 @@ impl Reference {
         let tri = v.map(|pos| ClipVertex { pos, attr: [0.0; 3] });
         clip_triangle(tri, guard(self.w, self.h), &mut poly);
         for k in 1..poly.len().saturating_sub(1) {
-            let Ok((t, _)) = setup([&poly[0], &poly[k], &poly[k + 1]], self.w, self.h, cull, false) else {
+            let Ok(t) = setup([&poly[0], &poly[k], &poly[k + 1]], self.w, self.h, cull) else {
                 continue;
             };
             for py in 0..self.h as i32 {
