@@ -234,14 +234,20 @@ mod avx2 {
         let l = lanes(b);
         // The x term of each group's depths is the same on every row (and a row's y term
         // on every group): one product per group and block (the sum is rounded as before).
-        let mut ax = [[_mm256_setzero_pd(); 2]; MAX_GROUPS];
+        // The tables are left uninitialised beyond what the block uses: zeroing them cost
+        // more per block than filling them.
+        let mut ax = std::mem::MaybeUninit::<[[__m256d; 2]; MAX_GROUPS]>::uninit();
         let mut x = l.x0;
-        for a in ax.iter_mut().take(b.groups) {
-            *a = [_mm256_mul_pd(l.slope, x[0]), _mm256_mul_pd(l.slope, x[1])];
+        for g in 0..b.groups {
+            ax.as_mut_ptr()
+                .cast::<[__m256d; 2]>()
+                .add(g)
+                .write([_mm256_mul_pd(l.slope, x[0]), _mm256_mul_pd(l.slope, x[1])]);
             let eight = _mm256_set1_pd(8.0);
             x = [_mm256_add_pd(x[0], eight), _mm256_add_pd(x[1], eight)];
         }
-        let ax = &ax[..b.groups];
+        // SAFETY: the first `groups` entries were written just above (at most MAX_GROUPS).
+        let ax = std::slice::from_raw_parts(ax.as_ptr().cast::<[__m256d; 2]>(), b.groups);
         let mut w = Writer::<IDS> {
             dy: l.dy,
             depth,
@@ -252,11 +258,12 @@ mod avx2 {
             passed: _mm256_setzero_si256(),
         };
         // Each row's y term, read by every group of the row.
-        let mut rz = [0.0; MAX_ROWS];
-        for (r, z) in rz.iter_mut().enumerate().take(b.rows) {
-            *z = b.z.row(b.py + r as i32);
+        let mut rz = std::mem::MaybeUninit::<[f64; MAX_ROWS]>::uninit();
+        for r in 0..b.rows {
+            rz.as_mut_ptr().cast::<f64>().add(r).write(b.z.row(b.py + r as i32));
         }
-        let rz = &rz[..b.rows];
+        // SAFETY: the first `rows` entries were written just above (at most MAX_ROWS).
+        let rz = std::slice::from_raw_parts(rz.as_ptr().cast::<f64>(), b.rows);
         if b.rows > TALL {
             let (lo, hi) = column_rows(b);
             let mut e = l.row_e;
