@@ -5,6 +5,7 @@
 //!
 //! - [`clip`]: homogeneous clipping against near, far and a guard band;
 //! - [`setup`]: fixed-point triangle setup (8 sub-pixel bits, top-left rule);
+//! - [`setup_batch`]: the same setup four triangles at a time (AVX2 and scalar twin);
 //! - [`span`]: the branch-free row kernels (AVX2 build and scalar twin);
 //! - [`block`]: eight-pixel group kernels for small triangles (AVX2 and scalar twin);
 //! - [`hiz`]: a tile's depth bounds for hierarchical z (AVX2 and scalar twin);
@@ -25,6 +26,7 @@ pub mod images;
 pub mod rasterizer;
 pub mod scene;
 pub mod setup;
+pub mod setup_batch;
 pub mod span;
 
 pub use aabb::Aabb;

@@ -19,6 +19,7 @@ use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GRO
 use crate::clip::{clip_triangle, guard, ClipVertex};
 use crate::hiz::{depth_range, farthest};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
+use crate::setup_batch::setup_projected4;
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
@@ -845,10 +846,16 @@ fn setup_draw(
     scratch.outcodes.clear();
     scratch.projected.clear();
     let mut first = out.tris.len();
+    // Triangles inside the frustum wait to be set up four at a time (depth and id draws;
+    // G-buffer draws, which need each triangle's attributes, take them one by one).
+    let mut pending = Pending::default();
     for (n, t) in mesh.triangles.iter().enumerate() {
-        if n % SETUP_CHUNK == 0 && out.tris.len() > first {
-            on_chunk(&out.tris, first);
-            first = out.tris.len();
+        if n % SETUP_CHUNK == 0 {
+            pending.flush(ctx, &scratch.projected, call.object, draw, out);
+            if out.tris.len() > first {
+                on_chunk(&out.tris, first);
+                first = out.tris.len();
+            }
         }
         let top = t[0].max(t[1]).max(t[2]) as usize;
         if top >= mesh.positions.len() {
@@ -879,9 +886,17 @@ fn setup_draw(
         // References, not copies: copying the small structs through the stack cost
         // store-forwarding stalls (written in 8-byte parts, read in 16).
         let tri = t.map(|i| &scratch.verts[i as usize]);
+        let inside = codes[0] | codes[1] | codes[2] == 0;
+        if inside && !ctx.gbuffer && tri.iter().all(|v| v.pos.is_finite()) {
+            if pending.push(*t) {
+                pending.flush(ctx, &scratch.projected, call.object, draw, out);
+            }
+            continue;
+        }
+        pending.flush(ctx, &scratch.projected, call.object, draw, out);
         // Inside the viewport's frustum is inside the clipper's guard band: no clipping,
         // and the vertices' projections are those computed with their transforms.
-        let projected = (codes[0] | codes[1] | codes[2] == 0).then(|| t.map(|i| &scratch.projected[i as usize]));
+        let projected = inside.then(|| t.map(|i| &scratch.projected[i as usize]));
         let normal = if ctx.gbuffer {
             let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
             (b - a).cross(c - a).normalize_or_zero()
@@ -905,8 +920,54 @@ fn setup_draw(
             }
         });
     }
+    pending.flush(ctx, &scratch.projected, call.object, draw, out);
     if out.tris.len() > first {
         on_chunk(&out.tris, first);
+    }
+}
+
+/// Triangles inside the frustum (finite, needing no clipping), by their vertex indices,
+/// waiting to be set up together.
+#[derive(Default)]
+struct Pending {
+    tris: [[u32; 3]; 4],
+    n: usize,
+}
+
+impl Pending {
+    /// Adds a triangle; true when four are waiting.
+    #[inline]
+    fn push(&mut self, t: [u32; 3]) -> bool {
+        self.tris[self.n] = t;
+        self.n += 1;
+        self.n == 4
+    }
+
+    /// Sets up the waiting triangles in order (four at a time, fewer one by one) from the
+    /// draw's vertex `projected`ions, into `out`.
+    fn flush(&mut self, ctx: &SetupContext, projected: &[Projected], object: u32, draw: u32, out: &mut SetUp) {
+        let p = |t: &[u32; 3]| t.map(|i| &projected[i as usize]);
+        let mut emit = |r: Result<ScreenTri, Rejected>| {
+            out.stats.triangles += 1;
+            match r {
+                Ok(mut st) => {
+                    st.object = object;
+                    st.draw = draw;
+                    out.tris.push(st);
+                }
+                Err(Rejected::BackFacing) => out.stats.culled_triangles += 1,
+                Err(Rejected::Degenerate | Rejected::Offscreen) => {}
+            }
+        };
+        if self.n == 4 {
+            let four = self.tris.each_ref().map(p);
+            setup_projected4(four, ctx.width, ctx.height, ctx.cull_back, emit);
+        } else {
+            for t in &self.tris[..self.n] {
+                emit(setup_projected(p(t), ctx.width, ctx.height, ctx.cull_back));
+            }
+        }
+        self.n = 0;
     }
 }
 

@@ -1,0 +1,313 @@
+//! Triangle setup four at a time: [`setup_projected`] of four triangles in the 64-bit
+//! lanes of AVX2 registers, for triangles inside the viewport's frustum (most of a
+//! frame's), whose fixed-point positions are small non-negative integers. The result is
+//! that of the scalar setup, its twin, bit for bit: the same integer edge functions, and
+//! the same f64 operations in the same order for the depth plane.
+
+use crate::setup::{setup_projected, Projected, Rejected, ScreenTri};
+
+/// Sets up four triangles as [`setup_projected`] does each (`p[lane][corner]`), handing
+/// the results to `emit` in order.
+pub fn setup_projected4(
+    p: [[&Projected; 3]; 4],
+    width: u32,
+    height: u32,
+    cull_back: bool,
+    mut emit: impl FnMut(Result<ScreenTri, Rejected>),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        if unsafe { avx2::setup4(&p, width, height, cull_back, &mut emit) } {
+            return;
+        }
+    }
+    for p in p {
+        emit(setup_projected(p, width, height, cull_back));
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use crate::setup::{Edge, Plane};
+    use std::arch::x86_64::*;
+
+    /// Positions must lie in `[0, 2^24]` (fixed point) so that differences and their
+    /// products are exact in the 32×32 → 64-bit multiplies, and bit shifts need no sign.
+    const LIMIT: i64 = 1 << 24;
+
+    /// The lanes of a 64-bit vector.
+    #[inline(always)]
+    unsafe fn lanes(v: __m256i) -> [i64; 4] {
+        let mut out = [0i64; 4];
+        _mm256_storeu_si256(out.as_mut_ptr().cast(), v);
+        out
+    }
+
+    #[inline(always)]
+    unsafe fn lanes_pd(v: __m256d) -> [f64; 4] {
+        let mut out = [0f64; 4];
+        _mm256_storeu_pd(out.as_mut_ptr(), v);
+        out
+    }
+
+    #[inline(always)]
+    unsafe fn load(v: [i64; 4]) -> __m256i {
+        _mm256_loadu_si256(v.as_ptr().cast())
+    }
+
+    #[inline(always)]
+    unsafe fn load_pd(v: [f64; 4]) -> __m256d {
+        _mm256_loadu_pd(v.as_ptr())
+    }
+
+    /// Fixed-point positions in pixels.
+    #[inline(always)]
+    unsafe fn to_pixels_of(v: __m256i, to_pixels: __m256d) -> __m256d {
+        _mm256_mul_pd(to_f64(v), to_pixels)
+    }
+
+    /// Signed 64-bit products of values that fit in 32 bits.
+    #[inline(always)]
+    unsafe fn mul(a: __m256i, b: __m256i) -> __m256i {
+        _mm256_mul_epi32(a, b)
+    }
+
+    #[inline(always)]
+    unsafe fn min(a: __m256i, b: __m256i) -> __m256i {
+        _mm256_blendv_epi8(a, b, _mm256_cmpgt_epi64(a, b))
+    }
+
+    #[inline(always)]
+    unsafe fn max(a: __m256i, b: __m256i) -> __m256i {
+        _mm256_blendv_epi8(b, a, _mm256_cmpgt_epi64(a, b))
+    }
+
+    /// Exact f64 values of 64-bit lanes below 2^31.
+    #[inline(always)]
+    unsafe fn to_f64(v: __m256i) -> __m256d {
+        let low = _mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(0, 2, 4, 6, 0, 0, 0, 0));
+        _mm256_cvtepi32_pd(_mm256_castsi256_si128(low))
+    }
+
+    /// False, having emitted nothing, when a position is out of the range these lanes
+    /// handle (see [`LIMIT`]).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn setup4(
+        p: &[[&Projected; 3]; 4],
+        width: u32,
+        height: u32,
+        cull_back: bool,
+        emit: &mut impl FnMut(Result<ScreenTri, Rejected>),
+    ) -> bool {
+        // Arrays written out, not `array::from_fn`: a closure would lose this function's
+        // target features (and the intrinsics in it would become calls).
+        let corner_x = |c: usize| [p[0][c].fx, p[1][c].fx, p[2][c].fx, p[3][c].fx];
+        let corner_y = |c: usize| [p[0][c].fy, p[1][c].fy, p[2][c].fy, p[3][c].fy];
+        let corner_z = |c: usize| [p[0][c].z, p[1][c].z, p[2][c].z, p[3][c].z];
+        let x = [load(corner_x(0)), load(corner_x(1)), load(corner_x(2))];
+        let y = [load(corner_y(0)), load(corner_y(1)), load(corner_y(2))];
+        let z = [load_pd(corner_z(0)), load_pd(corner_z(1)), load_pd(corner_z(2))];
+        let (zero, limit) = (_mm256_setzero_si256(), _mm256_set1_epi64x(LIMIT));
+        let mut outside = zero;
+        for v in x.iter().chain(&y) {
+            outside =
+                _mm256_or_si256(outside, _mm256_or_si256(_mm256_cmpgt_epi64(zero, *v), _mm256_cmpgt_epi64(*v, limit)));
+        }
+        if width as i64 > LIMIT >> 8
+            || height as i64 > LIMIT >> 8
+            || _mm256_movemask_pd(_mm256_castsi256_pd(outside)) != 0
+        {
+            return false;
+        }
+        let area = _mm256_sub_epi64(
+            mul(_mm256_sub_epi64(x[1], x[0]), _mm256_sub_epi64(y[2], y[0])),
+            mul(_mm256_sub_epi64(x[2], x[0]), _mm256_sub_epi64(y[1], y[0])),
+        );
+        // Counter-clockwise in NDC (negative area) keeps the order, else corners 1 and 2
+        // swap, so the inside is where all edge functions are positive.
+        let keep = _mm256_cmpgt_epi64(zero, area);
+        let xs = [x[0], _mm256_blendv_epi8(x[2], x[1], keep), _mm256_blendv_epi8(x[1], x[2], keep)];
+        let ys = [y[0], _mm256_blendv_epi8(y[2], y[1], keep), _mm256_blendv_epi8(y[1], y[2], keep)];
+        let mut edges = [[zero; 3]; 3];
+        for (k, (i, j)) in [(0, 1), (1, 2), (2, 0)].into_iter().enumerate() {
+            let a = _mm256_sub_epi64(ys[j], ys[i]);
+            let b = _mm256_sub_epi64(xs[i], xs[j]);
+            let top_left = _mm256_or_si256(
+                _mm256_cmpgt_epi64(zero, a),
+                _mm256_and_si256(_mm256_cmpeq_epi64(a, zero), _mm256_cmpgt_epi64(b, zero)),
+            );
+            // −a·x − b·y − 1, plus one on top-left edges (whose mask lanes are −1).
+            let c = _mm256_sub_epi64(_mm256_sub_epi64(zero, mul(a, xs[i])), mul(b, ys[i]));
+            let c = _mm256_sub_epi64(_mm256_sub_epi64(c, _mm256_set1_epi64x(1)), top_left);
+            edges[k] = [a, b, c];
+        }
+        let (lo_x, hi_x) = (min(min(x[0], x[1]), x[2]), max(max(x[0], x[1]), x[2]));
+        let (lo_y, hi_y) = (min(min(y[0], y[1]), y[2]), max(max(y[0], y[1]), y[2]));
+        // Positions are non-negative: `(v − 1/2 + 1 − ε) >> 8` and `((v − 1/2) >> 8) + 1`
+        // as logical shifts of non-negative values.
+        let (round_up, half) = (_mm256_set1_epi64x(127), _mm256_set1_epi64x(128));
+        let min_x = _mm256_srli_epi64(_mm256_add_epi64(lo_x, round_up), 8);
+        let min_y = _mm256_srli_epi64(_mm256_add_epi64(lo_y, round_up), 8);
+        let max_x = min(_mm256_srli_epi64(_mm256_add_epi64(hi_x, half), 8), _mm256_set1_epi64x(width as i64));
+        let max_y = min(_mm256_srli_epi64(_mm256_add_epi64(hi_y, half), 8), _mm256_set1_epi64x(height as i64));
+        // Small triangles (`block::is_small`): W = (dx >> 8) + 2, H likewise.
+        let two = _mm256_set1_epi64x(2);
+        let w = _mm256_add_epi64(_mm256_srli_epi64(_mm256_sub_epi64(hi_x, lo_x), 8), two);
+        let h = _mm256_add_epi64(_mm256_srli_epi64(_mm256_sub_epi64(hi_y, lo_y), 8), two);
+        let cost = _mm256_add_epi64(_mm256_add_epi64(_mm256_slli_epi64(mul(w, h), 1), _mm256_slli_epi64(h, 3)), w);
+        let limit = _mm256_set1_epi64x(32000);
+        let large = _mm256_or_si256(
+            _mm256_or_si256(_mm256_cmpgt_epi64(w, limit), _mm256_cmpgt_epi64(h, limit)),
+            _mm256_cmpgt_epi64(cost, limit),
+        );
+        // The depth plane, as `Planes::new` and `Planes::plane` compute it.
+        let to_pixels = _mm256_set1_pd(1.0 / 256.0);
+        let px = [to_pixels_of(x[0], to_pixels), to_pixels_of(x[1], to_pixels), to_pixels_of(x[2], to_pixels)];
+        let py = [to_pixels_of(y[0], to_pixels), to_pixels_of(y[1], to_pixels), to_pixels_of(y[2], to_pixels)];
+        let d1 = (_mm256_sub_pd(px[1], px[0]), _mm256_sub_pd(py[1], py[0]));
+        let d2 = (_mm256_sub_pd(px[2], px[0]), _mm256_sub_pd(py[2], py[0]));
+        let det = _mm256_sub_pd(_mm256_mul_pd(d1.0, d2.1), _mm256_mul_pd(d2.0, d1.1));
+        let inv_det = _mm256_div_pd(_mm256_set1_pd(1.0), det);
+        let (v1, v2) = (_mm256_sub_pd(z[1], z[0]), _mm256_sub_pd(z[2], z[0]));
+        let za = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(v1, d2.1), _mm256_mul_pd(v2, d1.1)), inv_det);
+        let zb = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(d1.0, v2), _mm256_mul_pd(d2.0, v1)), inv_det);
+        let zc = _mm256_sub_pd(_mm256_sub_pd(z[0], _mm256_mul_pd(za, px[0])), _mm256_mul_pd(zb, py[0]));
+        let z_min = _mm256_cvtpd_ps(_mm256_min_pd(_mm256_min_pd(z[1], z[0]), z[2]));
+
+        let mut e = [[[0i64; 4]; 3]; 3];
+        for (e, v) in e.iter_mut().zip(&edges) {
+            *e = [lanes(v[0]), lanes(v[1]), lanes(v[2])];
+        }
+        let (area, large) = (lanes(area), lanes(large));
+        let bbox = [lanes(min_x), lanes(min_y), lanes(max_x), lanes(max_y)];
+        let (za, zb, zc) = (lanes_pd(za), lanes_pd(zb), lanes_pd(zc));
+        let mut z_min_out = [0f32; 4];
+        _mm_storeu_ps(z_min_out.as_mut_ptr(), z_min);
+        for l in 0..4 {
+            let bbox = [bbox[0][l] as i32, bbox[1][l] as i32, bbox[2][l] as i32, bbox[3][l] as i32];
+            emit(if area[l] == 0 {
+                Err(Rejected::Degenerate)
+            } else if cull_back && area[l] > 0 {
+                Err(Rejected::BackFacing)
+            } else if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
+                Err(Rejected::Offscreen)
+            } else {
+                Ok(ScreenTri {
+                    edges: [
+                        Edge { a: e[0][0][l], b: e[0][1][l], c: e[0][2][l] },
+                        Edge { a: e[1][0][l], b: e[1][1][l], c: e[1][2][l] },
+                        Edge { a: e[2][0][l], b: e[2][1][l], c: e[2][2][l] },
+                    ],
+                    bbox,
+                    z: Plane { a: za[l], b: zb[l], c: zc[l] },
+                    z_min: z_min_out[l],
+                    object: u32::MAX,
+                    draw: u32::MAX,
+                    small: large[l] == 0,
+                })
+            });
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn four(p: [[&Projected; 3]; 4], width: u32, height: u32, cull_back: bool) -> Vec<Result<ScreenTri, Rejected>> {
+        let mut out = vec![];
+        setup_projected4(p, width, height, cull_back, |r| out.push(r));
+        out
+    }
+
+    #[test]
+    fn four_at_a_time_match_the_scalar_setup() {
+        let mut seed = 5u64;
+        let mut next = |n: i64| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) as i64).rem_euclid(n)
+        };
+        let (w, h) = (1920u32, 1080u32);
+        let mut accepted = 0;
+        for case in 0..4000 {
+            let corner = |next: &mut dyn FnMut(i64) -> i64, base: (i64, i64), size: i64| {
+                // Repeated corners and shared lines too (degenerate), and exact depths.
+                let fx = (base.0 + next(2 * size + 1) - size).clamp(0, w as i64 * 256);
+                let fy = (base.1 + next(2 * size + 1) - size).clamp(0, h as i64 * 256);
+                Projected { fx, fy, z: next(1 << 20) as f64 / (1 << 20) as f64 }
+            };
+            let tris: Vec<[Projected; 3]> = (0..4)
+                .map(|_| {
+                    let size = [3, 300, 4000, 400_000][next(4) as usize];
+                    let base = (next(w as i64 * 256 + 1), next(h as i64 * 256 + 1));
+                    let a = corner(&mut next, base, size);
+                    let mut b = corner(&mut next, base, size);
+                    if next(10) == 0 {
+                        b = a;
+                    }
+                    [a, b, corner(&mut next, base, size)]
+                })
+                .collect();
+            let refs: [[&Projected; 3]; 4] = std::array::from_fn(|l| [&tris[l][0], &tris[l][1], &tris[l][2]]);
+            for cull in [false, true] {
+                let mut results = vec![four(refs, w, h, cull)];
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let mut lanes = vec![];
+                    // SAFETY: AVX2 is present. In range, so the lanes take it (no fallback).
+                    assert!(unsafe { avx2::setup4(&refs, w, h, cull, &mut |r| lanes.push(r)) }, "positions in range");
+                    results.push(lanes);
+                }
+                for four in results {
+                    for (l, got) in four.iter().enumerate() {
+                        let want = setup_projected(refs[l], w, h, cull);
+                        assert_eq!(got, &want, "case {case}, lane {l}, cull {cull}");
+                        accepted += want.is_ok() as u32;
+                    }
+                }
+            }
+        }
+        // Many lanes are real triangles, not rejections.
+        assert!(accepted > 10000, "{accepted}");
+    }
+
+    #[test]
+    fn the_small_flag_holds_at_its_bound() {
+        // Bounding boxes of W × H = 248 × 63 (2WH + 8H + W = 32000, small) and 181 × 86
+        // (32001, not), in the bound's terms (whole pixels of the span, plus two).
+        let right = |(w, h): (i64, i64)| {
+            let (x, y) = (1000, 2000);
+            [
+                Projected { fx: x, fy: y, z: 0.5 },
+                Projected { fx: x, fy: y + (h - 2) * 256, z: 0.5 },
+                Projected { fx: x + (w - 2) * 256, fy: y, z: 0.5 },
+            ]
+        };
+        let tris = [right((248, 63)), right((181, 86)), right((80, 190)), right((169, 92))];
+        let refs: [[&Projected; 3]; 4] = std::array::from_fn(|l| [&tris[l][0], &tris[l][1], &tris[l][2]]);
+        let small: Vec<bool> = four(refs, 1920, 1080, false).iter().map(|t| t.unwrap().small).collect();
+        assert_eq!(small, [true, false, true, false]);
+        for (l, four) in four(refs, 1920, 1080, false).iter().enumerate() {
+            assert_eq!(four, &setup_projected(refs[l], 1920, 1080, false));
+        }
+    }
+
+    #[test]
+    fn positions_out_of_the_lanes_range_take_the_scalar_setup() {
+        let p = [
+            Projected { fx: -512, fy: 0, z: 0.5 },
+            Projected { fx: 4096, fy: 100, z: 0.5 },
+            Projected { fx: 0, fy: 4096, z: 0.25 },
+        ];
+        let refs = [[&p[0], &p[1], &p[2]]; 4];
+        let four = four(refs, 64, 64, false);
+        assert_eq!(four[0], setup_projected(refs[0], 64, 64, false));
+        assert!(four[0].is_ok());
+    }
+}
