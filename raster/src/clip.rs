@@ -27,6 +27,17 @@ pub fn guard(width: u32, height: u32) -> (f32, f32) {
     (1.0 + 2.0 * GUARD_PIXELS / width as f32, 1.0 + 2.0 * GUARD_PIXELS / height as f32)
 }
 
+/// Which frustum planes (of the viewport itself) a clip-space point lies beyond, one bit
+/// each (x, y, z beyond +w in bits 0–2; x, y beyond −w and z below 0 in bits 3–5), by
+/// two vector compares; NaN lies beyond none (the NaN check comes later).
+#[inline(always)]
+pub fn outcode(p: Vec4) -> u8 {
+    let w = p.w;
+    let above = p.cmpgt(Vec4::splat(w)).bitmask() & 0b111;
+    let below = p.cmplt(Vec4::new(-w, -w, 0.0, f32::NEG_INFINITY)).bitmask() & 0b111;
+    (above | below << 3) as u8
+}
+
 /// Signed distances to the planes: near (z ≥ 0), far (z ≤ w), and the guard band.
 fn distances(p: Vec4, g: (f32, f32)) -> [f32; 6] {
     [p.z, p.w - p.z, g.0 * p.w - p.x, g.0 * p.w + p.x, g.1 * p.w - p.y, g.1 * p.w + p.y]

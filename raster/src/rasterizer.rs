@@ -16,10 +16,10 @@
 
 use crate::aabb::Aabb;
 use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
-use crate::clip::{clip_triangle, guard, ClipVertex};
+use crate::clip::{clip_triangle, guard, outcode, ClipVertex};
 use crate::hiz::{depth_range, farthest};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
-use crate::setup_batch::setup_projected4;
+use crate::setup_batch::{classify_and_project, setup_projected4};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
@@ -874,8 +874,13 @@ fn setup_draw(
                 };
                 ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
             }));
-            scratch.outcodes.extend(scratch.verts[start..].iter().map(|v| outcode(v.pos)));
-            scratch.projected.extend(scratch.verts[start..].iter().map(|v| project(v, ctx.width, ctx.height)));
+            classify_and_project(
+                &scratch.verts[start..],
+                ctx.width,
+                ctx.height,
+                &mut scratch.outcodes,
+                &mut scratch.projected,
+            );
         }
         let codes = t.map(|i| scratch.outcodes[i as usize]);
         // All three corners beyond one frustum plane: no sample can be covered.
@@ -1009,17 +1014,6 @@ fn setup_triangle(
             Err(Rejected::Degenerate | Rejected::Offscreen) => {}
         }
     }
-}
-
-/// Which frustum planes (of the viewport itself) a clip-space point lies beyond, one bit
-/// each (x, y, z beyond +w in bits 0–2; x, y beyond −w and z below 0 in bits 3–5), by
-/// two vector compares; NaN lies beyond none (the NaN check comes later).
-#[inline(always)]
-fn outcode(p: glam::Vec4) -> u8 {
-    let w = p.w;
-    let above = p.cmpgt(glam::Vec4::splat(w)).bitmask() & 0b111;
-    let below = p.cmplt(glam::Vec4::new(-w, -w, 0.0, f32::NEG_INFINITY)).bitmask() & 0b111;
-    (above | below << 3) as u8
 }
 
 /// The tiles a triangle's bounding box touches.

@@ -1,10 +1,35 @@
-//! Triangle setup four at a time: [`setup_projected`] of four triangles in the 64-bit
-//! lanes of AVX2 registers, for triangles inside the viewport's frustum (most of a
-//! frame's), whose fixed-point positions are small non-negative integers. The result is
-//! that of the scalar setup, its twin, bit for bit: the same integer edge functions, and
-//! the same f64 operations in the same order for the depth plane.
+//! The setup stage four at a time, in the lanes of AVX2 registers, bit for bit what the
+//! scalar functions (the twins) give:
+//!
+//! - [`classify_and_project`]: vertices' outcodes ([`outcode`]) and projections
+//!   ([`project`]), the same f32 compares and f64 operations in the same order;
+//! - [`setup_projected4`]: triangle setup ([`setup_projected`]) of triangles inside the
+//!   viewport's frustum (most of a frame's), whose fixed-point positions are small
+//!   non-negative integers: the same integer edge functions and depth plane.
 
-use crate::setup::{setup_projected, Projected, Rejected, ScreenTri};
+use crate::clip::{outcode, ClipVertex};
+use crate::setup::{project, setup_projected, Projected, Rejected, ScreenTri};
+
+/// Appends the outcodes and projections of `verts` (for a `width` × `height` viewport)
+/// to `codes` and `projected`.
+pub fn classify_and_project(
+    verts: &[ClipVertex],
+    width: u32,
+    height: u32,
+    codes: &mut Vec<u8>,
+    projected: &mut Vec<Projected>,
+) {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        done = unsafe { avx2::classify_and_project(verts, width, height, codes, projected) };
+    }
+    for v in &verts[done..] {
+        codes.push(outcode(v.pos));
+        projected.push(project(v, width, height));
+    }
+}
 
 /// Sets up four triangles as [`setup_projected`] does each (`p[lane][corner]`), handing
 /// the results to `emit` in order.
@@ -89,6 +114,92 @@ mod avx2 {
     unsafe fn to_f64(v: __m256i) -> __m256d {
         let low = _mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(0, 2, 4, 6, 0, 0, 0, 0));
         _mm256_cvtepi32_pd(_mm256_castsi256_si128(low))
+    }
+
+    /// Appends the outcodes and projections of the vertices in whole fours; returns how
+    /// many. A lane whose fixed-point position is beyond i32 (far outside the guard band,
+    /// or NaN) takes the scalar projection, which saturates.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn classify_and_project(
+        verts: &[ClipVertex],
+        width: u32,
+        height: u32,
+        codes: &mut Vec<u8>,
+        projected: &mut Vec<Projected>,
+    ) -> usize {
+        let (w, h) = (_mm256_set1_pd(width as f64), _mm256_set1_pd(height as f64));
+        let (half, one, zero, fixed) =
+            (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0), _mm256_setzero_pd(), _mm256_set1_pd(256.0));
+        let range = _mm256_set1_pd(2147483647.0);
+        let sign = _mm_set1_ps(-0.0);
+        let fours = verts.chunks_exact(4);
+        let done = verts.len() - fours.remainder().len();
+        for four in fours {
+            let r = [
+                _mm_loadu_ps(four[0].pos.as_ref().as_ptr()),
+                _mm_loadu_ps(four[1].pos.as_ref().as_ptr()),
+                _mm_loadu_ps(four[2].pos.as_ref().as_ptr()),
+                _mm_loadu_ps(four[3].pos.as_ref().as_ptr()),
+            ];
+            let (t0, t1) = (_mm_unpacklo_ps(r[0], r[1]), _mm_unpacklo_ps(r[2], r[3]));
+            let (t2, t3) = (_mm_unpackhi_ps(r[0], r[1]), _mm_unpackhi_ps(r[2], r[3]));
+            let (x, y) = (_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0));
+            let (z, wc) = (_mm_movelh_ps(t2, t3), _mm_movehl_ps(t3, t2));
+            // Outcodes: the compares of `outcode`, one bit each.
+            let neg_w = _mm_xor_ps(wc, sign);
+            let planes = [
+                _mm_cmpgt_ps(x, wc),
+                _mm_cmpgt_ps(y, wc),
+                _mm_cmpgt_ps(z, wc),
+                _mm_cmplt_ps(x, neg_w),
+                _mm_cmplt_ps(y, neg_w),
+                _mm_cmplt_ps(z, _mm_setzero_ps()),
+            ];
+            let mut code = _mm_setzero_si128();
+            for (bit, plane) in planes.iter().enumerate() {
+                code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(*plane), _mm_set1_epi32(1 << bit)));
+            }
+            let bytes = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(code, code), code)) as u32;
+            codes.extend_from_slice(&bytes.to_le_bytes());
+            // Projections: `project`'s f64 operations.
+            let inv = _mm256_div_pd(one, _mm256_cvtps_pd(wc));
+            let sx = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_cvtps_pd(x), inv), half), half), w);
+            let sy = _mm256_mul_pd(_mm256_sub_pd(half, _mm256_mul_pd(_mm256_mul_pd(_mm256_cvtps_pd(y), inv), half)), h);
+            let (fx, fx_ok) = round(_mm256_mul_pd(sx, fixed), half, zero, range);
+            let (fy, fy_ok) = round(_mm256_mul_pd(sy, fixed), half, zero, range);
+            let d = _mm256_mul_pd(_mm256_cvtps_pd(z), inv);
+            // `clamp`: a NaN stays NaN (both compares are false).
+            let d = _mm256_blendv_pd(
+                _mm256_blendv_pd(d, zero, _mm256_cmp_pd(d, zero, _CMP_LT_OQ)),
+                one,
+                _mm256_cmp_pd(d, one, _CMP_GT_OQ),
+            );
+            let (fx, fy, d) = (lanes(fx), lanes(fy), lanes_pd(d));
+            let ok = _mm256_movemask_pd(_mm256_and_pd(fx_ok, fy_ok));
+            let mut out = [Projected::default(); 4];
+            for l in 0..4 {
+                out[l] = if ok >> l & 1 == 1 {
+                    Projected { fx: fx[l], fy: fy[l], z: d[l] }
+                } else {
+                    project(&four[l], width, height)
+                };
+            }
+            projected.extend_from_slice(&out);
+        }
+        done
+    }
+
+    /// `setup::round` of each lane (half away from zero, then toward zero to an
+    /// integer), and the lanes whose result is exact in i32 (all-ones).
+    #[inline(always)]
+    unsafe fn round(v: __m256d, half: __m256d, zero: __m256d, range: __m256d) -> (__m256i, __m256d) {
+        let away = _mm256_blendv_pd(_mm256_sub_pd(v, half), _mm256_add_pd(v, half), _mm256_cmp_pd(v, zero, _CMP_GE_OQ));
+        let magnitude = _mm256_andnot_pd(_mm256_set1_pd(-0.0), away);
+        let ok = _mm256_cmp_pd(magnitude, range, _CMP_LT_OQ);
+        (_mm256_cvtepi32_epi64(_mm256_cvttpd_epi32(away)), ok)
     }
 
     /// False, having emitted nothing, when a position is out of the range these lanes
@@ -224,6 +335,45 @@ mod tests {
         let mut out = vec![];
         setup_projected4(p, width, height, cull_back, |r| out.push(r));
         out
+    }
+
+    #[test]
+    fn vertices_four_at_a_time_match_the_scalar_outcodes_and_projections() {
+        let mut seed = 9u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let special = [0.0, -0.0, 1.0, -1.0, 1e-30, 1e30, f32::INFINITY, f32::NAN];
+        let verts: Vec<ClipVertex> = (0..4003)
+            .map(|i| {
+                let mut c = [0f32; 4];
+                for v in c.iter_mut() {
+                    *v = (next() * 4.0 - 2.0) as f32;
+                }
+                // Inside, beyond each plane, behind the eye, on planes, and degenerate w.
+                c[3] = (next() * 3.0 - 0.5) as f32;
+                if i % 7 == 0 {
+                    c[(i / 7) % 4] = special[(i / 28) % special.len()];
+                }
+                // On the side planes exactly.
+                for (k, m) in [(0, 11), (1, 13), (2, 17)] {
+                    if i % m == 0 {
+                        c[k] = if i % 2 == 0 { c[3] } else { -c[3] };
+                    }
+                }
+                ClipVertex { pos: glam::Vec4::from_array(c), attr: [0.0; 3] }
+            })
+            .collect();
+        let (mut codes, mut projected) = (vec![], vec![]);
+        classify_and_project(&verts, 1920, 1080, &mut codes, &mut projected);
+        assert_eq!((codes.len(), projected.len()), (verts.len(), verts.len()));
+        for (i, v) in verts.iter().enumerate() {
+            let (want, got) = (project(v, 1920, 1080), projected[i]);
+            assert_eq!(codes[i], outcode(v.pos), "vertex {i}: {v:?}");
+            assert_eq!((got.fx, got.fy, got.z.to_bits()), (want.fx, want.fy, want.z.to_bits()), "vertex {i}: {v:?}");
+        }
+        assert!(codes.iter().filter(|&&c| c == 0).count() > 200, "some vertices inside");
     }
 
     #[test]
