@@ -258,11 +258,17 @@ mod avx2 {
             passed: _mm256_setzero_si256(),
         };
         // Each row's y term, read by every group of the row.
+        // Four rows at a time, `Plane::row`'s operations: (py + r) + 1/2 is exact.
         let mut rz = std::mem::MaybeUninit::<[f64; MAX_ROWS]>::uninit();
-        for r in 0..b.rows {
-            rz.as_mut_ptr().cast::<f64>().add(r).write(b.z.row(b.py + r as i32));
+        let (zb, zc) = (_mm256_set1_pd(b.z.b), _mm256_set1_pd(b.z.c));
+        let mut y = _mm256_add_pd(_mm256_set1_pd(b.py as f64 + 0.5), _mm256_setr_pd(0.0, 1.0, 2.0, 3.0));
+        for r in (0..b.rows).step_by(4) {
+            _mm256_storeu_pd(rz.as_mut_ptr().cast::<f64>().add(r), _mm256_add_pd(_mm256_mul_pd(zb, y), zc));
+            y = _mm256_add_pd(y, _mm256_set1_pd(4.0));
         }
-        // SAFETY: the first `rows` entries were written just above (at most MAX_ROWS).
+        const _: () = assert!(MAX_ROWS % 4 == 0);
+        // SAFETY: the first `rows` entries (and up to three beyond, within MAX_ROWS, a
+        // multiple of four) were written just above.
         let rz = std::slice::from_raw_parts(rz.as_ptr().cast::<f64>(), b.rows);
         if b.rows > TALL {
             let (lo, hi) = column_rows(b);

@@ -1207,7 +1207,9 @@ impl Tile {
         if passed > 0 {
             self.writes_since_refresh += 1;
             self.writes_since_max += 1;
-            self.z_low = self.z_low.min(near);
+            if near < self.z_low {
+                self.z_low = near;
+            }
         }
         match self.draw_counts.last_mut() {
             Some((d, c)) if *d == draw => {

@@ -33,18 +33,30 @@ impl Plane {
     /// Bounds `(lo, hi)` of [`Plane::at`] over the pixel centres of the rectangle
     /// `[x0, y0, x1, y1)` (not empty) that hold as evaluated, not just exactly: `at` adds
     /// a term in x to a term in y, each rounded monotonically, so the sums of the extreme
-    /// terms bound it (and rounding to f32 keeps the order).
+    /// terms bound it (and rounding to f32 keeps the order). A plane is finite, so plain
+    /// compares order the terms (`f64::min` would add NaN handling).
     #[inline]
     pub fn range_over(&self, [x0, y0, x1, y1]: [i32; 4]) -> (f64, f64) {
         let x = |px: i32| self.a * (px as f64 + 0.5);
         let ((xl, xr), (yt, yb)) = ((x(x0), x(x1 - 1)), (self.row(y0), self.row(y1 - 1)));
-        (xl.min(xr) + yt.min(yb), xl.max(xr) + yt.max(yb))
+        let ((x_lo, x_hi), (y_lo, y_hi)) = (ordered(xl, xr), ordered(yt, yb));
+        (x_lo + y_lo, x_hi + y_hi)
     }
 
     /// The part of the value constant along row `py`.
     #[inline(always)]
     pub fn row(&self, py: i32) -> f64 {
         self.b * (py as f64 + 0.5) + self.c
+    }
+}
+
+/// `(a, b)` as (lesser, greater).
+#[inline(always)]
+fn ordered(a: f64, b: f64) -> (f64, f64) {
+    if a < b {
+        (a, b)
+    } else {
+        (b, a)
     }
 }
 
