@@ -266,7 +266,7 @@ mod avx2 {
             _mm256_storeu_pd(rz.as_mut_ptr().cast::<f64>().add(r), _mm256_add_pd(_mm256_mul_pd(zb, y), zc));
             y = _mm256_add_pd(y, _mm256_set1_pd(4.0));
         }
-        const _: () = assert!(MAX_ROWS % 4 == 0);
+        const _: () = assert!(MAX_ROWS.is_multiple_of(4));
         // SAFETY: the first `rows` entries (and up to three beyond, within MAX_ROWS, a
         // multiple of four) were written just above.
         let rz = std::slice::from_raw_parts(rz.as_ptr().cast::<f64>(), b.rows);
