@@ -952,24 +952,18 @@ impl Pending {
     /// draw's vertex `projected`ions, into `out`.
     fn flush(&mut self, ctx: &SetupContext, projected: &[Projected], object: u32, draw: u32, out: &mut SetUp) {
         let p = |t: &[u32; 3]| t.map(|i| &projected[i as usize]);
-        let mut emit = |r: Result<ScreenTri, Rejected>| {
-            out.stats.triangles += 1;
-            match r {
-                Ok(mut st) => {
-                    st.object = object;
-                    st.draw = draw;
-                    out.tris.push(st);
-                }
-                Err(Rejected::BackFacing) => out.stats.culled_triangles += 1,
-                Err(Rejected::Degenerate | Rejected::Offscreen) => {}
-            }
-        };
+        out.stats.triangles += self.n as u64;
         if self.n == 4 {
             let four = self.tris.each_ref().map(p);
-            setup_projected4(four, ctx.width, ctx.height, ctx.cull_back, emit);
+            let culled = setup_projected4(four, ctx.width, ctx.height, ctx.cull_back, (object, draw), &mut out.tris);
+            out.stats.culled_triangles += culled as u64;
         } else {
             for t in &self.tris[..self.n] {
-                emit(setup_projected(p(t), ctx.width, ctx.height, ctx.cull_back));
+                match setup_projected(p(t), ctx.width, ctx.height, ctx.cull_back) {
+                    Ok(st) => out.tris.push(ScreenTri { object, draw, ..st }),
+                    Err(Rejected::BackFacing) => out.stats.culled_triangles += 1,
+                    Err(Rejected::Degenerate | Rejected::Offscreen) => {}
+                }
             }
         }
         self.n = 0;

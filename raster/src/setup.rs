@@ -86,8 +86,10 @@ impl Planes {
     }
 }
 
-/// An integer edge function.
+/// An integer edge function. `repr(C)`: the batched setup writes a triangle's edges as
+/// nine consecutive i64 (`setup_batch`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C)]
 pub struct Edge {
     pub a: i64,
     pub b: i64,

@@ -31,31 +31,38 @@ pub fn classify_and_project(
     }
 }
 
-/// Sets up four triangles as [`setup_projected`] does each (`p[lane][corner]`), handing
-/// the results to `emit` in order.
+/// Sets up four triangles as [`setup_projected`] does each (`p[lane][corner]`), and
+/// appends those it accepts to `out`, in order, as drawn by `object` in draw call
+/// `draw`. Returns how many it rejected as back-facing.
 pub fn setup_projected4(
     p: [[&Projected; 3]; 4],
     width: u32,
     height: u32,
     cull_back: bool,
-    mut emit: impl FnMut(Result<ScreenTri, Rejected>),
-) {
+    (object, draw): (u32, u32),
+    out: &mut Vec<ScreenTri>,
+) -> u32 {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present, checked just above.
-        if unsafe { avx2::setup4(&p, width, height, cull_back, &mut emit) } {
-            return;
+        if let Some(culled) = unsafe { avx2::setup4(&p, width, height, cull_back, (object, draw), out) } {
+            return culled;
         }
     }
+    let mut culled = 0;
     for p in p {
-        emit(setup_projected(p, width, height, cull_back));
+        match setup_projected(p, width, height, cull_back) {
+            Ok(t) => out.push(ScreenTri { object, draw, ..t }),
+            Err(r) => culled += (r == Rejected::BackFacing) as u32,
+        }
     }
+    culled
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
-    use crate::setup::{Edge, Plane};
+    use crate::setup::Plane;
     use std::arch::x86_64::*;
 
     /// Positions must lie in `[0, 2^24]` (fixed point) so that differences and their
@@ -202,7 +209,7 @@ mod avx2 {
         (_mm256_cvtepi32_epi64(_mm256_cvttpd_epi32(away)), ok)
     }
 
-    /// False, having emitted nothing, when a position is out of the range these lanes
+    /// `None`, having appended nothing, when a position is out of the range these lanes
     /// handle (see [`LIMIT`]).
     ///
     /// # Safety
@@ -213,8 +220,9 @@ mod avx2 {
         width: u32,
         height: u32,
         cull_back: bool,
-        emit: &mut impl FnMut(Result<ScreenTri, Rejected>),
-    ) -> bool {
+        (object, draw): (u32, u32),
+        out: &mut Vec<ScreenTri>,
+    ) -> Option<u32> {
         // Arrays written out, not `array::from_fn`: a closure would lose this function's
         // target features (and the intrinsics in it would become calls).
         let corner_x = |c: usize| [p[0][c].fx, p[1][c].fx, p[2][c].fx, p[3][c].fx];
@@ -233,7 +241,7 @@ mod avx2 {
             || height as i64 > LIMIT >> 8
             || _mm256_movemask_pd(_mm256_castsi256_pd(outside)) != 0
         {
-            return false;
+            return None;
         }
         let area = _mm256_sub_epi64(
             mul(_mm256_sub_epi64(x[1], x[0]), _mm256_sub_epi64(y[2], y[0])),
@@ -290,40 +298,61 @@ mod avx2 {
         let zc = _mm256_sub_pd(_mm256_sub_pd(z[0], _mm256_mul_pd(za, px[0])), _mm256_mul_pd(zb, py[0]));
         let z_min = _mm256_cvtpd_ps(_mm256_min_pd(_mm256_min_pd(z[1], z[0]), z[2]));
 
-        let mut e = [[[0i64; 4]; 3]; 3];
-        for (e, v) in e.iter_mut().zip(&edges) {
-            *e = [lanes(v[0]), lanes(v[1]), lanes(v[2])];
-        }
+        // Each lane's nine edge coefficients (a, b, c of edges 0, 1, 2, the order of
+        // `[Edge; 3]`) by two 4 × 4 transposes and one column.
+        let [[a0, b0, c0], [a1, b1, c1], [a2, b2, c2]] = edges;
+        let (first, second) = (transpose(a0, b0, c0, a1), transpose(b1, c1, a2, b2));
+        let c2 = lanes(c2);
         let (area, large) = (lanes(area), lanes(large));
         let bbox = [lanes(min_x), lanes(min_y), lanes(max_x), lanes(max_y)];
         let (za, zb, zc) = (lanes_pd(za), lanes_pd(zb), lanes_pd(zc));
         let mut z_min_out = [0f32; 4];
         _mm_storeu_ps(z_min_out.as_mut_ptr(), z_min);
+        out.reserve(4);
+        let (start, mut n, mut culled) = (out.len(), 0, 0);
         for l in 0..4 {
             let bbox = [bbox[0][l] as i32, bbox[1][l] as i32, bbox[2][l] as i32, bbox[3][l] as i32];
-            emit(if area[l] == 0 {
-                Err(Rejected::Degenerate)
-            } else if cull_back && area[l] > 0 {
-                Err(Rejected::BackFacing)
-            } else if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
-                Err(Rejected::Offscreen)
-            } else {
-                Ok(ScreenTri {
-                    edges: [
-                        Edge { a: e[0][0][l], b: e[0][1][l], c: e[0][2][l] },
-                        Edge { a: e[1][0][l], b: e[1][1][l], c: e[1][2][l] },
-                        Edge { a: e[2][0][l], b: e[2][1][l], c: e[2][2][l] },
-                    ],
-                    bbox,
-                    z: Plane { a: za[l], b: zb[l], c: zc[l] },
-                    z_min: z_min_out[l],
-                    object: u32::MAX,
-                    draw: u32::MAX,
-                    small: large[l] == 0,
-                })
-            });
+            if area[l] == 0 || bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
+                // Degenerate or offscreen (`setup_projected` tests back faces between the
+                // two, but either way nothing is drawn and only back faces are counted).
+                culled += (area[l] != 0 && cull_back && area[l] > 0) as u32;
+                continue;
+            }
+            if cull_back && area[l] > 0 {
+                culled += 1;
+                continue;
+            }
+            // SAFETY: `reserve(4)` left room for four triangles past `start`; every field
+            // is written, the edges as the nine i64 of `[Edge; 3]` (`Edge` is `repr(C)`).
+            let t = out.as_mut_ptr().add(start + n);
+            let e = std::ptr::addr_of_mut!((*t).edges).cast::<i64>();
+            _mm256_storeu_si256(e.cast(), first[l]);
+            _mm256_storeu_si256(e.add(4).cast(), second[l]);
+            e.add(8).write(c2[l]);
+            std::ptr::addr_of_mut!((*t).bbox).write(bbox);
+            std::ptr::addr_of_mut!((*t).z).write(Plane { a: za[l], b: zb[l], c: zc[l] });
+            std::ptr::addr_of_mut!((*t).z_min).write(z_min_out[l]);
+            std::ptr::addr_of_mut!((*t).object).write(object);
+            std::ptr::addr_of_mut!((*t).draw).write(draw);
+            std::ptr::addr_of_mut!((*t).small).write(large[l] == 0);
+            n += 1;
         }
-        true
+        // SAFETY: the `n` triangles past the old length were written just above.
+        out.set_len(start + n);
+        Some(culled)
+    }
+
+    /// Lane l of the result holds lane l of `v0`..`v3`.
+    #[inline(always)]
+    unsafe fn transpose(v0: __m256i, v1: __m256i, v2: __m256i, v3: __m256i) -> [__m256i; 4] {
+        let (t0, t1) = (_mm256_unpacklo_epi64(v0, v1), _mm256_unpackhi_epi64(v0, v1));
+        let (t2, t3) = (_mm256_unpacklo_epi64(v2, v3), _mm256_unpackhi_epi64(v2, v3));
+        [
+            _mm256_permute2x128_si256(t0, t2, 0x20),
+            _mm256_permute2x128_si256(t1, t3, 0x20),
+            _mm256_permute2x128_si256(t0, t2, 0x31),
+            _mm256_permute2x128_si256(t1, t3, 0x31),
+        ]
     }
 }
 
@@ -331,10 +360,18 @@ mod avx2 {
 mod tests {
     use super::*;
 
-    fn four(p: [[&Projected; 3]; 4], width: u32, height: u32, cull_back: bool) -> Vec<Result<ScreenTri, Rejected>> {
+    /// What the scalar setup draws of the four triangles, as `setup_projected4` appends
+    /// them, and how many it rejects as back-facing.
+    fn scalar(p: [[&Projected; 3]; 4], width: u32, height: u32, cull_back: bool) -> (Vec<ScreenTri>, u32) {
+        let results = p.map(|p| setup_projected(p, width, height, cull_back));
+        let culled = results.iter().filter(|r| **r == Err(Rejected::BackFacing)).count() as u32;
+        (results.into_iter().flatten().map(|t| ScreenTri { object: 7, draw: 9, ..t }).collect(), culled)
+    }
+
+    fn four(p: [[&Projected; 3]; 4], width: u32, height: u32, cull_back: bool) -> (Vec<ScreenTri>, u32) {
         let mut out = vec![];
-        setup_projected4(p, width, height, cull_back, |r| out.push(r));
-        out
+        let culled = setup_projected4(p, width, height, cull_back, (7, 9), &mut out);
+        (out, culled)
     }
 
     #[test]
@@ -406,25 +443,22 @@ mod tests {
                 .collect();
             let refs: [[&Projected; 3]; 4] = std::array::from_fn(|l| [&tris[l][0], &tris[l][1], &tris[l][2]]);
             for cull in [false, true] {
-                let mut results = vec![four(refs, w, h, cull)];
+                let want = scalar(refs, w, h, cull);
+                assert_eq!(four(refs, w, h, cull), want, "case {case}, cull {cull}");
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2") {
-                    let mut lanes = vec![];
+                    // Behind triangles already there, as in a frame's arena.
+                    let mut out = want.0.clone();
                     // SAFETY: AVX2 is present. In range, so the lanes take it (no fallback).
-                    assert!(unsafe { avx2::setup4(&refs, w, h, cull, &mut |r| lanes.push(r)) }, "positions in range");
-                    results.push(lanes);
+                    let culled = unsafe { avx2::setup4(&refs, w, h, cull, (7, 9), &mut out) };
+                    let appended = &out[want.0.len()..];
+                    assert_eq!((appended, culled), (&want.0[..], Some(want.1)), "case {case}, cull {cull}");
                 }
-                for four in results {
-                    for (l, got) in four.iter().enumerate() {
-                        let want = setup_projected(refs[l], w, h, cull);
-                        assert_eq!(got, &want, "case {case}, lane {l}, cull {cull}");
-                        accepted += want.is_ok() as u32;
-                    }
-                }
+                accepted += want.0.len() as u32;
             }
         }
         // Many lanes are real triangles, not rejections.
-        assert!(accepted > 10000, "{accepted}");
+        assert!(accepted > 5000, "{accepted}");
     }
 
     #[test]
@@ -441,11 +475,9 @@ mod tests {
         };
         let tris = [right((248, 63)), right((181, 86)), right((80, 190)), right((169, 92))];
         let refs: [[&Projected; 3]; 4] = std::array::from_fn(|l| [&tris[l][0], &tris[l][1], &tris[l][2]]);
-        let small: Vec<bool> = four(refs, 1920, 1080, false).iter().map(|t| t.unwrap().small).collect();
-        assert_eq!(small, [true, false, true, false]);
-        for (l, four) in four(refs, 1920, 1080, false).iter().enumerate() {
-            assert_eq!(four, &setup_projected(refs[l], 1920, 1080, false));
-        }
+        let (tris, _) = four(refs, 1920, 1080, false);
+        assert_eq!(tris.iter().map(|t| t.small).collect::<Vec<_>>(), [true, false, true, false]);
+        assert_eq!((tris, 0), scalar(refs, 1920, 1080, false));
     }
 
     #[test]
@@ -456,8 +488,8 @@ mod tests {
             Projected { fx: 0, fy: 4096, z: 0.25 },
         ];
         let refs = [[&p[0], &p[1], &p[2]]; 4];
-        let four = four(refs, 64, 64, false);
-        assert_eq!(four[0], setup_projected(refs[0], 64, 64, false));
-        assert!(four[0].is_ok());
+        let (tris, culled) = four(refs, 64, 64, false);
+        assert_eq!((&tris, culled), (&scalar(refs, 64, 64, false).0, 0));
+        assert_eq!(tris.len(), 4);
     }
 }
