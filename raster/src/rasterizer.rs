@@ -954,7 +954,9 @@ impl Pending {
         let p = |t: &[u32; 3]| t.map(|i| &projected[i as usize]);
         out.stats.triangles += self.n as u64;
         if self.n == 4 {
-            let four = self.tris.each_ref().map(p);
+            let t = &self.tris;
+            // Written out: `array::map` here was a call of its own.
+            let four = [p(&t[0]), p(&t[1]), p(&t[2]), p(&t[3])];
             let culled = setup_projected4(four, ctx.width, ctx.height, ctx.cull_back, (object, draw), &mut out.tris);
             out.stats.culled_triangles += culled as u64;
         } else {
