@@ -286,6 +286,24 @@ mod avx2 {
                     *e = _mm256_add_epi32(*e, s);
                 }
             }
+        } else if b.groups == 2 {
+            // The two groups of each row in one step, sharing the row's y term.
+            let mut e = [l.row_e, l.row_e];
+            for (e, &s) in e[1].iter_mut().zip(&l.step) {
+                *e = _mm256_add_epi32(*e, s);
+            }
+            let mut i = 0;
+            for &z in rz {
+                let row = _mm256_set1_pd(z);
+                w.group(&ax[0], i, &e[0], row);
+                w.group(&ax[1], i + GROUP, &e[1], row);
+                for e in e.iter_mut() {
+                    for (e, &d) in e.iter_mut().zip(&l.dy) {
+                        *e = _mm256_add_epi32(*e, d);
+                    }
+                }
+                i += stride;
+            }
         } else {
             // Column by column: a row's y term is then one load, and the loop keeps its
             // edge values in registers (walked by rows, it spent more per row than per
