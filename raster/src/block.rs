@@ -676,11 +676,8 @@ mod tests {
 
     #[test]
     fn vector_kernels_match_their_scalar_twins() {
-        let mut seed = 3u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as i32
-        };
+        let mut rng = crate::test_rng::Lcg::new(3);
+        let mut next = || rng.high() as i32;
         for case in 0..500 {
             // Tall blocks too, where the AVX2 kernel walks only the rows each group reaches.
             let (groups, rows) = ((next() % MAX_GROUPS as i32 + 1) as usize, (next() % 40) as usize);

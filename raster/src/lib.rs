@@ -28,6 +28,8 @@ pub mod scene;
 pub mod setup;
 pub mod setup_batch;
 pub mod span;
+#[cfg(test)]
+mod test_rng;
 
 pub use aabb::Aabb;
 pub use camera::{Camera, Containment, Frustum};

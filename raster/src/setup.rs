@@ -262,11 +262,8 @@ mod tests {
 
     #[test]
     fn the_range_over_a_rectangle_bounds_every_evaluated_sample() {
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg::new(11);
+        let mut next = || rng.unit();
         for case in 0..2000 {
             // Steep planes too (slivers), where the two terms nearly cancel.
             let scale = [1e-4, 1.0, 1e6][case % 3];

@@ -376,11 +376,8 @@ mod tests {
 
     #[test]
     fn vertices_four_at_a_time_match_the_scalar_outcodes_and_projections() {
-        let mut seed = 9u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg::new(9);
+        let mut next = || rng.unit();
         let special = [0.0, -0.0, 1.0, -1.0, 1e-30, 1e30, f32::INFINITY, f32::NAN];
         let verts: Vec<ClipVertex> = (0..4003)
             .map(|i| {
@@ -415,11 +412,8 @@ mod tests {
 
     #[test]
     fn four_at_a_time_match_the_scalar_setup() {
-        let mut seed = 5u64;
-        let mut next = |n: i64| {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 33) as i64).rem_euclid(n)
-        };
+        let mut rng = crate::test_rng::Lcg::new(5);
+        let mut next = |n: i64| rng.high().rem_euclid(n);
         let (w, h) = (1920u32, 1080u32);
         let mut accepted = 0;
         for case in 0..4000 {

@@ -225,11 +225,8 @@ mod tests {
 
     #[test]
     fn vector_kernels_match_their_scalar_twins() {
-        let mut seed = 1u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as i64
-        };
+        let mut rng = crate::test_rng::Lcg::new(1);
+        let mut next = || rng.high();
         for case in 0..500 {
             let len = (next() % 70) as usize;
             let s = Span {
