@@ -325,11 +325,11 @@ mod avx2 {
 
     /// For each group, rows `[lo, hi)` outside which it has no sample inside the
     /// triangle. On row r an edge's largest value over the group is `C + r·dy`, at the
-    /// group's corner toward which the edge grows (`C` on the first row, exact in i32:
-    /// a sample within the block's reach); it is negative on every row before
-    /// `ceil(−C/dy)` when dy > 0, and after `floor(−C/dy)` when dy < 0. The quotient of
-    /// two exact integers in f64 rounds toward neither side of an integer, so the bounds
-    /// from the rounded quotient are never tighter than the true ones.
+    /// group's corner toward which the edge grows (`C` on the first row, computed in f64,
+    /// where these integers are exact); it is negative on every row before `ceil(−C/dy)`
+    /// when dy > 0, and after `floor(−C/dy)` when dy < 0. The quotient of two integers,
+    /// rounded to the nearest f64, never crosses an integer, so the bounds from it are
+    /// never tighter than the true ones.
     #[inline(always)]
     unsafe fn column_rows(b: &Block) -> ([i32; MAX_GROUPS], [i32; MAX_GROUPS]) {
         let (mut lo, mut hi) = ([0i32; MAX_GROUPS], [0i32; MAX_GROUPS]);
