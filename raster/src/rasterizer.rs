@@ -341,7 +341,6 @@ impl Rasterizer {
             shading: std::mem::take(&mut self.shading),
             stats: RasterStats::default(),
         };
-        reserve_arena(&mut out.tris, mesh.triangles.len());
         let mut bins = Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x };
         setup_draw(&ctx, &call, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first));
         self.draw_tris = out.tris;
@@ -392,8 +391,6 @@ impl Rasterizer {
         let tiles_x = self.tiles_x as usize;
         let rows = self.tiles.len() / tiles_x;
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
-        let more = n - self.draw_tris.len();
-        reserve_arena(&mut self.draw_tris, more);
         let (arena, tiles) = (&mut self.draw_tris, &mut self.tiles);
         // The copy into the frame's arena runs beside the binning, which reads the
         // chunks themselves: done first and alone, it was a serial part of the frame.
@@ -790,39 +787,6 @@ impl Bins<'_> {
         }
     }
 }
-
-/// Makes room for `additional` more triangles in a frame's arena. A new buffer of more
-/// than a few huge pages is asked to be backed by them before its first use (a hint, on
-/// Linux): the tiles read the arena scattered, and with 4 KB pages 100,000 triangles
-/// (12.8 MB) reach beyond the TLB (Zen 3's 2048 entries cover 8 MB).
-fn reserve_arena(arena: &mut Vec<ScreenTri>, additional: usize) {
-    if arena.capacity() - arena.len() >= additional {
-        return;
-    }
-    let mut grown = Vec::with_capacity((arena.len() + additional).max(2 * arena.capacity()));
-    advise_huge_pages(&grown);
-    grown.extend_from_slice(arena);
-    *arena = grown;
-}
-
-/// Asks the kernel to back `v`'s buffer with huge pages (it changes no result).
-#[cfg(target_os = "linux")]
-fn advise_huge_pages<T>(v: &Vec<T>) {
-    const PAGE: usize = 4096;
-    const HUGE: usize = 2 << 20;
-    let (start, bytes) = (v.as_ptr() as usize, v.capacity() * std::mem::size_of::<T>());
-    let (first, end) = (start.next_multiple_of(PAGE), (start + bytes) / PAGE * PAGE);
-    if end >= first + 4 * HUGE {
-        // SAFETY: the range lies within the vector's own allocation, in whole pages;
-        // MADV_HUGEPAGE changes how pages are backed, never their contents.
-        unsafe {
-            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
-        }
-    }
-}
-
-#[cfg(not(target_os = "linux"))]
-fn advise_huge_pages<T>(_: &Vec<T>) {}
 
 /// One draw call for [`Rasterizer::draw_many`].
 #[derive(Clone, Copy, Debug)]
