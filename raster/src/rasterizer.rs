@@ -193,6 +193,8 @@ pub struct Rasterizer {
     draws: Vec<Counts>,
     stats: RasterStats,
     scratch: SetupScratch,
+    /// [`Rasterizer::draw_many`]'s set-up triangles and scratch, one per chunk of calls.
+    setups: Vec<(SetUp, SetupScratch)>,
 }
 
 /// A finished frame's buffers, row-major from the top-left pixel.
@@ -264,6 +266,7 @@ impl Rasterizer {
             draws: Vec::new(),
             stats: RasterStats::default(),
             scratch: SetupScratch::default(),
+            setups: Vec::new(),
         }
     }
 
@@ -355,35 +358,37 @@ impl Rasterizer {
         let base = self.draws.len() as u32;
         self.draws.extend(calls.iter().map(|_| Counts::default()));
         let ctx = self.context(cull_back);
-        let chunks: Vec<SetUp> = calls
-            .par_chunks(32)
-            .enumerate()
-            // One scratch per rayon job, not per chunk: it grows to the largest mesh once.
-            .map_init(SetupScratch::default, |scratch, (c, chunk)| {
-                let mut out = SetUp::default();
-                for (i, call) in chunk.iter().enumerate() {
-                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, scratch, &mut out, |_, _| {});
-                }
-                out
-            })
-            .collect();
+        // The chunks' buffers are kept from frame to frame: allocated anew, they cost page
+        // faults, reallocation copies and frees in every frame.
+        let mut pool = std::mem::take(&mut self.setups);
+        let n = calls.len().div_ceil(32);
+        if pool.len() < n {
+            pool.resize_with(n, Default::default);
+        }
+        calls.par_chunks(32).zip(pool[..n].par_iter_mut()).enumerate().for_each(|(c, (chunk, (out, scratch)))| {
+            out.clear();
+            for (i, call) in chunk.iter().enumerate() {
+                setup_draw(&ctx, call, base + (c * 32 + i) as u32, scratch, out, |_, _| {});
+            }
+        });
         if self.channels.gbuffer {
-            for mut out in chunks {
-                self.distribute(&mut out);
+            for (out, _) in &mut pool[..n] {
+                self.distribute(out);
             }
         } else {
-            self.distribute_bands(chunks);
+            self.distribute_bands(&pool[..n]);
         }
+        self.setups = pool;
         (base..base + calls.len() as u32).map(DrawId).collect()
     }
 
     /// Bins set-up triangles in parallel over horizontal bands of tiles: each band takes,
     /// in order, the triangles that reach it, so every tile's bin is the same as binning
     /// one triangle after the other (depth and id draws; the G-buffer keeps `distribute`).
-    fn distribute_bands(&mut self, chunks: Vec<SetUp>) {
+    fn distribute_bands(&mut self, chunks: &[(SetUp, SetupScratch)]) {
         let mut first = Vec::with_capacity(chunks.len());
         let mut n = self.draw_tris.len();
-        for out in &chunks {
+        for (out, _) in chunks {
             first.push(n);
             n += out.tris.len();
             self.stats += out.stats;
@@ -396,14 +401,14 @@ impl Rasterizer {
         // chunks themselves: done first and alone, it was a serial part of the frame.
         rayon::join(
             || {
-                for out in &chunks {
+                for (out, _) in chunks {
                     arena.extend_from_slice(&out.tris);
                 }
             },
             || {
                 tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
                     let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
-                    for (out, &first) in chunks.iter().zip(&first) {
+                    for ((out, _), &first) in chunks.iter().zip(&first) {
                         for (i, st) in out.tris.iter().enumerate() {
                             let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
                             if ty1 < row0 || ty0 >= row1 {
@@ -827,6 +832,15 @@ struct SetUp {
     /// One per triangle for G-buffer draws, else empty.
     shading: Vec<Shading>,
     stats: RasterStats,
+}
+
+impl SetUp {
+    /// Empties it for reuse, keeping its buffers.
+    fn clear(&mut self) {
+        self.tris.clear();
+        self.shading.clear();
+        self.stats = RasterStats::default();
+    }
 }
 
 /// Transforms a draw call's vertices and sets up its triangles into `out`.
