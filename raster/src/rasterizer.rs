@@ -19,7 +19,7 @@ use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GRO
 use crate::clip::{clip_triangle, guard, outcode, ClipVertex};
 use crate::hiz::{depth_range, farthest};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
-use crate::setup_batch::{classify_and_project, setup_projected4};
+use crate::setup_batch::{classify_and_project, setup_appending, setup_projected4};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
@@ -975,11 +975,8 @@ impl Pending {
             out.stats.culled_triangles += culled as u64;
         } else {
             for t in &self.tris[..self.n] {
-                match setup_projected(p(t), ctx.width, ctx.height, ctx.cull_back) {
-                    Ok(st) => out.tris.push(ScreenTri { object, draw, ..st }),
-                    Err(Rejected::BackFacing) => out.stats.culled_triangles += 1,
-                    Err(Rejected::Degenerate | Rejected::Offscreen) => {}
-                }
+                let culled = setup_appending(p(t), ctx.width, ctx.height, ctx.cull_back, (object, draw), &mut out.tris);
+                out.stats.culled_triangles += culled as u64;
             }
         }
         self.n = 0;

@@ -49,14 +49,26 @@ pub fn setup_projected4(
             return culled;
         }
     }
-    let mut culled = 0;
-    for p in p {
-        match setup_projected(p, width, height, cull_back) {
-            Ok(t) => out.push(ScreenTri { object, draw, ..t }),
-            Err(r) => culled += (r == Rejected::BackFacing) as u32,
+    p.into_iter().map(|p| setup_appending(p, width, height, cull_back, (object, draw), out) as u32).sum()
+}
+
+/// [`setup_projected`] of one triangle, appended to `out` as [`setup_projected4`] does;
+/// returns whether it was rejected as back-facing.
+pub fn setup_appending(
+    p: [&Projected; 3],
+    width: u32,
+    height: u32,
+    cull_back: bool,
+    (object, draw): (u32, u32),
+    out: &mut Vec<ScreenTri>,
+) -> bool {
+    match setup_projected(p, width, height, cull_back) {
+        Ok(t) => {
+            out.push(ScreenTri { object, draw, ..t });
+            false
         }
+        Err(r) => r == Rejected::BackFacing,
     }
-    culled
 }
 
 #[cfg(target_arch = "x86_64")]
