@@ -113,12 +113,15 @@ fn count_body<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: b
     c.get()
 }
 
-/// The scalar twin of [`depth_block`].
+/// The scalar twin of [`depth_block`] (out of line: the dispatcher, inlined into the
+/// tile loop, stays small).
+#[inline(never)]
 pub fn depth_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
     depth_body::<true>(b, depth, stride, ids)
 }
 
 /// The scalar twin of [`fill_block`]: every covered sample is written.
+#[inline(never)]
 pub fn fill_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
     depth_body::<false>(b, depth, stride, ids)
 }
@@ -558,16 +561,126 @@ mod avx512 {
     }
 }
 
-/// Whether the AVX-512 kernel can run here.
-#[cfg(target_arch = "x86_64")]
-fn has_avx512() -> bool {
-    std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512vl")
-        && std::arch::is_x86_feature_detected!("popcnt")
+/// The vector extension the drawing kernels use, detected once for a whole flush: the
+/// tile loop would otherwise test the CPU's features again for every block. Opaque, so
+/// that only detection makes one (a kernel for extensions the CPU lacks is undefined
+/// behaviour).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Kernels(Isa);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Isa {
+    Scalar,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Kernels {
+    /// The fastest kernels this CPU runs.
+    pub fn detect() -> Kernels {
+        *Kernels::available().last().expect("the scalar kernels run everywhere")
+    }
+
+    /// Every set of kernels this CPU runs, slowest first (tests compare each with the
+    /// scalar twins).
+    pub fn available() -> Vec<Kernels> {
+        let mut all = vec![Kernels(Isa::Scalar)];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("popcnt") {
+                all.push(Kernels(Isa::Avx2));
+                if has!("avx512f") && has!("avx512vl") {
+                    all.push(Kernels(Isa::Avx512));
+                }
+            }
+        }
+        all
+    }
+
+    /// Depth-tests and writes the block over `depth` (rows `stride` apart, starting at
+    /// the block's first pixel), and over `ids` with `id` when given.
+    ///
+    /// # Panics
+    /// If a buffer is shorter than the block reaches (a caller bug, not user data).
+    #[inline(always)]
+    pub fn depth_block(self, b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+        assert_fits(b, stride, depth, &ids);
+        match self.0 {
+            // SAFETY: detection found the features; the lengths were checked above.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { avx512::depth_block(b, depth, stride, ids) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { avx2::depth_block(b, depth, stride, ids) },
+            Isa::Scalar => depth_block_scalar(b, depth, stride, ids),
+        }
+    }
+
+    /// Writes every covered sample of the block: for a block the caller knows lies in
+    /// front of every depth it covers, where the result is that of
+    /// [`Kernels::depth_block`] without reading the depth buffer.
+    ///
+    /// # Panics
+    /// As [`Kernels::depth_block`].
+    #[inline(always)]
+    pub fn fill_block(self, b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+        match self.0 {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => {
+                assert_fits(b, stride, depth, &ids);
+                // SAFETY: detection found the features; the lengths were checked above.
+                unsafe { avx512::fill_block(b, depth, stride, ids) }
+            }
+            // Without mask registers the depth-tested kernel is as fast, and the same here.
+            _ => self.depth_block(b, depth, stride, ids),
+        }
+    }
+
+    /// Whether the fill kernel is faster than the depth-tested one (else a caller need
+    /// not find out whether a block lies in front).
+    pub fn fills_faster(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.0 == Isa::Avx512 {
+            return true;
+        }
+        false
+    }
+
+    /// Counts the block's covered samples and those passing the depth test; with `any`,
+    /// stops after the first row with a passing sample.
+    ///
+    /// # Panics
+    /// If `depth` is shorter than the block reaches (a caller bug, not user data).
+    pub fn count_block(self, b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+        assert!(depth.len() >= reach(b, stride), "block beyond its buffer");
+        match self.0 {
+            // SAFETY: detection found AVX2 and POPCNT (also with AVX-512); the length
+            // was checked above.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 | Isa::Avx512 => unsafe { avx2::count_block(b, depth, stride, any) },
+            Isa::Scalar => count_block_scalar(b, depth, stride, any),
+        }
+    }
+
+    /// Counts the block's covered samples, every one as passing: for a block the caller
+    /// knows lies in front of every depth it covers. With `any`, as
+    /// [`Kernels::count_block`].
+    pub fn cover_block(self, b: &Block, any: bool) -> SpanCount {
+        match self.0 {
+            // SAFETY: detection found AVX2 and POPCNT; no buffer is read.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 | Isa::Avx512 => unsafe { avx2::cover_block(b, any) },
+            Isa::Scalar => cover_block_scalar(b, any),
+        }
+    }
 }
 
 /// Panics if `depth` (or `ids`) is shorter than the block reaches: a caller bug, not
 /// user data.
+#[inline(always)]
 fn assert_fits(b: &Block, stride: usize, depth: &[f32], ids: &Option<(&mut [u32], u32)>) {
     let n = reach(b, stride);
     assert!(b.groups <= MAX_GROUPS && b.rows <= MAX_ROWS, "block larger than a tile");
@@ -575,6 +688,7 @@ fn assert_fits(b: &Block, stride: usize, depth: &[f32], ids: &Option<(&mut [u32]
 }
 
 /// The buffer length a block needs.
+#[inline(always)]
 fn reach(b: &Block, stride: usize) -> usize {
     if b.rows == 0 || b.groups == 0 {
         0
@@ -583,96 +697,9 @@ fn reach(b: &Block, stride: usize) -> usize {
     }
 }
 
-/// Depth-tests and writes the block over `depth` (rows `stride` apart, starting at the
-/// block's first pixel), and over `ids` with `id` when given.
-///
-/// # Panics
-/// If a buffer is shorter than the block reaches (a caller bug, not user data).
-#[inline]
-pub fn depth_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
-    assert_fits(b, stride, depth, &ids);
-    #[cfg(target_arch = "x86_64")]
-    if has_avx512() {
-        // SAFETY: the features are present, checked just above; the lengths were checked above.
-        return unsafe { avx512::depth_block(b, depth, stride, ids) };
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
-        // SAFETY: AVX2 and POPCNT are present, checked just above; the lengths were checked above.
-        return unsafe { avx2::depth_block(b, depth, stride, ids) };
-    }
-    depth_block_scalar(b, depth, stride, ids)
-}
-
-/// Writes every covered sample of the block: for a block the caller knows lies in front
-/// of every depth it covers, where the result is that of [`depth_block`] without
-/// reading the depth buffer.
-///
-/// # Panics
-/// As [`depth_block`].
-#[inline]
-pub fn fill_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx512() {
-        assert_fits(b, stride, depth, &ids);
-        // SAFETY: the features are present, checked just above; the lengths were checked above.
-        return unsafe { avx512::fill_block(b, depth, stride, ids) };
-    }
-    // Without mask registers the depth-tested kernel is as fast, and the same here.
-    depth_block(b, depth, stride, ids)
-}
-
-/// Counts the block's covered samples and those passing the depth test; with `any`,
-/// stops after the first row with a passing sample.
-///
-/// # Panics
-/// If `depth` is shorter than the block reaches (a caller bug, not user data).
-#[inline]
-pub fn count_block(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
-    assert!(depth.len() >= reach(b, stride), "block beyond its buffer");
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
-        // SAFETY: AVX2 and POPCNT are present, checked just above; the length was checked above.
-        return unsafe { avx2::count_block(b, depth, stride, any) };
-    }
-    count_block_scalar(b, depth, stride, any)
-}
-
-/// Counts the block's covered samples, every one as passing: for a block the caller
-/// knows lies in front of every depth it covers. With `any`, as [`count_block`].
-#[inline]
-pub fn cover_block(b: &Block, any: bool) -> SpanCount {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
-        // SAFETY: AVX2 and POPCNT are present, checked just above; no buffer is read.
-        return unsafe { avx2::cover_block(b, any) };
-    }
-    cover_block_scalar(b, any)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    type DepthKernel = fn(&Block, &mut [f32], usize, Option<(&mut [u32], u32)>) -> SpanCount;
-
-    /// The depth kernels this CPU runs: the dispatcher and each vector kernel on its own
-    /// (the dispatcher alone would leave the AVX2 kernel untested on an AVX-512 CPU).
-    fn depth_kernels() -> Vec<(&'static str, DepthKernel)> {
-        let mut kernels: Vec<(&'static str, DepthKernel)> = vec![("dispatch", depth_block)];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("popcnt") {
-                // SAFETY: the features were checked just above; the test's buffers hold the block.
-                kernels.push(("avx2", |b, d, s, i| unsafe { avx2::depth_block(b, d, s, i) }));
-            }
-            if has_avx512() {
-                // SAFETY: as above.
-                kernels.push(("avx512", |b, d, s, i| unsafe { avx512::depth_block(b, d, s, i) }));
-            }
-        }
-        kernels
-    }
 
     #[test]
     fn vector_kernels_match_their_scalar_twins() {
@@ -696,38 +723,38 @@ mod tests {
             let base: Vec<f32> = (0..reach(&b, stride)).map(|_| (next() % 1000) as f32 * 1e-3).collect();
             let (mut s, mut is) = (base.clone(), vec![7u32; base.len()]);
             let rs = depth_block_scalar(&b, &mut s, stride, Some((&mut is, 3)));
-            for (name, kernel) in depth_kernels() {
-                let (mut a, mut ia) = (base.clone(), vec![7u32; base.len()]);
-                let ra = kernel(&b, &mut a, stride, Some((&mut ia, 3)));
-                assert_eq!((ra, &a, &ia), (rs, &s, &is), "{name}, case {case}");
-                // Its own depths again: the LESS test passes none.
-                assert_eq!(kernel(&b, &mut a, stride, None).passed, 0, "{name} redrawn, case {case}");
-                assert_eq!(&a, &s, "{name} redrawn, case {case}");
-                let mut a = base.clone();
-                assert_eq!(kernel(&b, &mut a, stride, None), rs, "{name} without ids, case {case}");
-                assert_eq!(&a, &s, "{name} without ids, case {case}");
-            }
             let far = vec![f32::INFINITY; base.len()];
             let (mut sf, mut isf) = (far.clone(), vec![7u32; base.len()]);
             let filled = fill_block_scalar(&b, &mut sf, stride, Some((&mut isf, 3)));
             let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
             assert_eq!(depth_block_scalar(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "case {case}");
             assert_eq!((&f, &i_f), (&sf, &isf), "fill twin against depth twin, case {case}");
-            let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
-            assert_eq!(fill_block(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "case {case}");
-            assert_eq!((&f, &i_f), (&sf, &isf), "fill kernel, case {case}");
-            for any in [false, true] {
-                assert_eq!(
-                    count_block(&b, &base, stride, any),
-                    count_block_scalar(&b, &base, stride, any),
-                    "case {case}"
-                );
-            }
-            assert_eq!(count_block(&b, &base, stride, false), rs, "case {case}");
-            for any in [false, true] {
-                let cover = cover_block(&b, any);
-                assert_eq!(cover, cover_block_scalar(&b, any), "case {case}");
-                assert_eq!(cover, count_block_scalar(&b, &far, stride, any), "case {case}");
+            // Every set of kernels this CPU runs, each on its own (detection alone would
+            // leave the AVX2 kernels untested on an AVX-512 CPU).
+            for k in Kernels::available() {
+                let (mut a, mut ia) = (base.clone(), vec![7u32; base.len()]);
+                let ra = k.depth_block(&b, &mut a, stride, Some((&mut ia, 3)));
+                assert_eq!((ra, &a, &ia), (rs, &s, &is), "{k:?}, case {case}");
+                // Its own depths again: the LESS test passes none.
+                assert_eq!(k.depth_block(&b, &mut a, stride, None).passed, 0, "{k:?} redrawn, case {case}");
+                assert_eq!(&a, &s, "{k:?} redrawn, case {case}");
+                let mut a = base.clone();
+                assert_eq!(k.depth_block(&b, &mut a, stride, None), rs, "{k:?} without ids, case {case}");
+                assert_eq!(&a, &s, "{k:?} without ids, case {case}");
+                let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
+                assert_eq!(k.fill_block(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "{k:?}, case {case}");
+                assert_eq!((&f, &i_f), (&sf, &isf), "{k:?} fill, case {case}");
+                for any in [false, true] {
+                    assert_eq!(
+                        k.count_block(&b, &base, stride, any),
+                        count_block_scalar(&b, &base, stride, any),
+                        "{k:?}, case {case}"
+                    );
+                    let cover = k.cover_block(&b, any);
+                    assert_eq!(cover, cover_block_scalar(&b, any), "{k:?}, case {case}");
+                    assert_eq!(cover, count_block_scalar(&b, &far, stride, any), "{k:?}, case {case}");
+                }
+                assert_eq!(k.count_block(&b, &base, stride, false), rs, "{k:?}, case {case}");
             }
         }
     }

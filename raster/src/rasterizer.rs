@@ -15,7 +15,7 @@
 //! lets a triangle in front of every depth in the tile be written without depth reads.
 
 use crate::aabb::Aabb;
-use crate::block::{count_block, cover_block, depth_block, fill_block, Block, GROUP};
+use crate::block::{Block, Kernels, GROUP};
 use crate::clip::{clip_triangle, guard, outcode, ClipVertex};
 use crate::hiz::{depth_range, farthest};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
@@ -195,6 +195,7 @@ pub struct Rasterizer {
     scratch: SetupScratch,
     /// [`Rasterizer::draw_many`]'s set-up triangles and scratch, one per chunk of calls.
     setups: Vec<(SetUp, SetupScratch)>,
+    kernels: Kernels,
 }
 
 /// A finished frame's buffers, row-major from the top-left pixel.
@@ -267,6 +268,7 @@ impl Rasterizer {
             stats: RasterStats::default(),
             scratch: SetupScratch::default(),
             setups: Vec::new(),
+            kernels: Kernels::detect(),
         }
     }
 
@@ -552,6 +554,7 @@ impl Rasterizer {
             queries: &self.queries,
             gbuffer: self.channels.gbuffer,
             ids: self.channels.ids || self.channels.gbuffer,
+            kernels: self.kernels,
         };
         // Tiles run independently, so running a few on this thread gives the same result
         // as spreading many over the pool, without its dispatch cost.
@@ -1043,6 +1046,7 @@ struct Work<'a> {
     queries: &'a [Query],
     ids: bool,
     gbuffer: bool,
+    kernels: Kernels,
 }
 
 /// How many bin entries ahead a tile prefetches its draw triangles: the bins scatter
@@ -1076,27 +1080,7 @@ impl Tile {
                 }
             }
             if item & QUERY_BIT != 0 {
-                let q = &work.queries[(item & !QUERY_BIT) as usize];
-                if q.result.is_some() {
-                    continue;
-                }
-                self.refresh_bounds();
-                if q.z_min >= self.z_max {
-                    self.stats.hiz_rejects += 1;
-                    self.query_counts.push((item & !QUERY_BIT, Counts::default()));
-                    continue;
-                }
-                let mut n = Counts::default();
-                for i in q.tris.clone() {
-                    let c = self.count(&work.query_tris[i as usize], q.mode == QueryMode::Any);
-                    n.covered += c.covered;
-                    n.passed += c.passed;
-                    if q.mode == QueryMode::Any && n.passed > 0 {
-                        break;
-                    }
-                }
-                self.stats.query_fragments += n.covered;
-                self.query_counts.push((item & !QUERY_BIT, n));
+                self.run_query(item & !QUERY_BIT, work);
             } else {
                 if self.draws_since_refresh >= HIZ_REFRESH {
                     self.refresh_farthest();
@@ -1113,6 +1097,33 @@ impl Tile {
         // The bound is part of drawing (as a GPU keeps its hierarchical z), done here
         // while the tile is in cache and in parallel, not by the next query.
         self.refresh_bounds();
+    }
+
+    /// Query `index` of the flush over this tile (out of line: the draw loop around it
+    /// keeps its registers for triangles).
+    #[inline(never)]
+    fn run_query(&mut self, index: u32, work: &Work<'_>) {
+        let q = &work.queries[index as usize];
+        if q.result.is_some() {
+            return;
+        }
+        self.refresh_bounds();
+        if q.z_min >= self.z_max {
+            self.stats.hiz_rejects += 1;
+            self.query_counts.push((index, Counts::default()));
+            return;
+        }
+        let mut n = Counts::default();
+        for i in q.tris.clone() {
+            let c = self.count(&work.query_tris[i as usize], q.mode == QueryMode::Any, work.kernels);
+            n.covered += c.covered;
+            n.passed += c.passed;
+            if q.mode == QueryMode::Any && n.passed > 0 {
+                break;
+            }
+        }
+        self.stats.query_fragments += n.covered;
+        self.query_counts.push((index, n));
     }
 
     fn refresh_bounds(&mut self) {
@@ -1183,13 +1194,20 @@ impl Tile {
             let depth = &mut self.depth[start..];
             let ids = ids.then(|| (&mut self.ids[start..], t.object));
             let (near, far) = t.z.range_over([x0, y0, x1, y1]);
-            let c = if (far as f32) < self.z_low {
-                fill_block(&b, depth, stride, ids)
+            let k = work.kernels;
+            let c = if k.fills_faster() && (far as f32) < self.z_low {
+                k.fill_block(&b, depth, stride, ids)
             } else {
-                depth_block(&b, depth, stride, ids)
+                k.depth_block(&b, depth, stride, ids)
             };
             return self.record(t, near as f32, c.covered as u64, c.passed as u64);
         }
+        self.draw_spans(t, ids, [x0, y0, x1, y1]);
+    }
+
+    /// A large triangle (or one at the right screen edge), row span by row span.
+    #[inline(never)]
+    fn draw_spans(&mut self, t: &ScreenTri, ids: bool, [x0, y0, x1, y1]: [i32; 4]) {
         let (mut covered, mut passed) = (0, 0);
         for (py, xa, span, len) in Rows::new(t, [x0, y0, x1, y1]) {
             let row = ((py - self.y0) * self.w + (xa - self.x0)) as usize;
@@ -1228,6 +1246,7 @@ impl Tile {
     }
 
     /// The G-buffer path, pixel by pixel: only taken for AO-sized frames.
+    #[inline(never)]
     fn draw_gbuffer(&mut self, t: &ScreenTri, s: &Shading, [x0, y0, x1, y1]: [i32; 4]) {
         let [e0, e1, e2] = t.edges;
         let (s0, s1, s2) = (e0.step_x(), e1.step_x(), e2.step_x());
@@ -1265,15 +1284,15 @@ impl Tile {
 
     /// Samples of `t` in this tile covered and passing the depth test; with `any`,
     /// stops after the first row that has a passing one.
-    fn count(&self, t: &ScreenTri, any: bool) -> Counts {
+    fn count(&self, t: &ScreenTri, any: bool, k: Kernels) -> Counts {
         let Some([x0, y0, x1, y1]) = self.span(t) else { return Counts::default() };
         if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {
             // In front of the tile's nearest depth (exact: queries refresh first), every
             // covered sample passes.
             let c = if (t.z.range_over([x0, y0, x1, y1]).1 as f32) < self.z_low {
-                cover_block(&b, any)
+                k.cover_block(&b, any)
             } else {
-                count_block(&b, &self.depth[start..], self.w as usize, any)
+                k.count_block(&b, &self.depth[start..], self.w as usize, any)
             };
             return Counts { covered: c.covered as u64, passed: c.passed as u64 };
         }
