@@ -384,6 +384,9 @@ mod avx2 {
         #[inline]
         #[target_feature(enable = "avx2")]
         unsafe fn column(&mut self, a: &[__m256d; 2], mut i: usize, mut e: [__m256i; 3], rz: &[f64]) {
+            // Counts of its own, added once: kept in `self`, the loop copied one each row.
+            let (inside, passed) = (self.inside, self.passed);
+            (self.inside, self.passed) = (_mm256_setzero_si256(), _mm256_setzero_si256());
             for &z in rz {
                 self.group(a, i, &e, _mm256_set1_pd(z));
                 for (e, &d) in e.iter_mut().zip(&self.dy) {
@@ -391,6 +394,8 @@ mod avx2 {
                 }
                 i += self.stride;
             }
+            self.inside = _mm256_add_epi32(self.inside, inside);
+            self.passed = _mm256_add_epi32(self.passed, passed);
         }
 
         /// The group at buffer index `i`, with x terms `a`, edge values `e` and the row's
