@@ -313,6 +313,19 @@ impl SceneArgs {
     }
 }
 
+/// A clap error's message as one line: its first paragraph (the usage and the hint that
+/// follow it are left out), so a list such as the missing arguments stays in it.
+fn one_line(text: &str) -> String {
+    let message: Vec<&str> = text.lines().take_while(|l| !l.trim().is_empty()).map(str::trim).collect();
+    let joined = message.join(" ");
+    let joined = joined.trim_start_matches("error: ");
+    if joined.is_empty() {
+        "invalid arguments".to_string()
+    } else {
+        joined.to_string()
+    }
+}
+
 /// Parses the process arguments and runs the command.
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -328,9 +341,7 @@ pub fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::SUCCESS;
             }
-            let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
-            eprintln!("vislab: error: {first} (see vislab --help)");
+            eprintln!("vislab: error: {} (see vislab --help)", one_line(&e.render().to_string()));
             return ExitCode::from(2);
         }
     };

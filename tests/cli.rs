@@ -88,6 +88,15 @@ fn bad_arguments_exit_with_code_2() {
 }
 
 #[test]
+fn a_missing_argument_is_named_in_the_one_line_error() {
+    let out = vislab(&["render", "--scene", "city", "--out", "unused"], None);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("--path"), "the missing argument is not named: {err}");
+}
+
+#[test]
 fn scene_info_is_deterministic_across_runs_and_thread_counts() {
     for scene in ["city", "powerplant", "office", "cathedral"] {
         let args = ["scene-info", "--scene", scene, "--scale", "tiny", "--seed", "7"];
