@@ -27,15 +27,22 @@ pub fn guard(width: u32, height: u32) -> (f32, f32) {
     (1.0 + 2.0 * GUARD_PIXELS / width as f32, 1.0 + 2.0 * GUARD_PIXELS / height as f32)
 }
 
+/// The outcode bits of the six frustum planes.
+pub const FRUSTUM: u8 = 0b11_1111;
+
+/// The outcode bit of a point with a coordinate that is NaN or infinite: such a vertex
+/// needs the setup's NaN check, whatever planes it lies beyond.
+pub const NOT_FINITE: u8 = 1 << 6;
+
 /// Which frustum planes (of the viewport itself) a clip-space point lies beyond, one bit
 /// each (x, y, z beyond +w in bits 0–2; x, y beyond −w and z below 0 in bits 3–5), by
-/// two vector compares; NaN lies beyond none (the NaN check comes later).
+/// two vector compares (NaN lies beyond none), and [`NOT_FINITE`].
 #[inline(always)]
 pub fn outcode(p: Vec4) -> u8 {
     let w = p.w;
     let above = p.cmpgt(Vec4::splat(w)).bitmask() & 0b111;
     let below = p.cmplt(Vec4::new(-w, -w, 0.0, f32::NEG_INFINITY)).bitmask() & 0b111;
-    (above | below << 3) as u8
+    (above | below << 3) as u8 | (!p.is_finite() as u8) << 6
 }
 
 /// Signed distances to the planes: near (z ≥ 0), far (z ≤ w), and the guard band.

@@ -16,7 +16,7 @@
 
 use crate::aabb::Aabb;
 use crate::block::{Block, Kernels, GROUP};
-use crate::clip::{clip_triangle, guard, outcode, ClipVertex};
+use crate::clip::{clip_triangle, guard, outcode, ClipVertex, FRUSTUM};
 use crate::hiz::{depth_range, farthest};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
 use crate::setup_batch::{classify_and_project, setup_appending, setup_projected4};
@@ -901,21 +901,23 @@ fn setup_draw(
         }
         let codes = t.map(|i| scratch.outcodes[i as usize]);
         // All three corners beyond one frustum plane: no sample can be covered.
-        if codes[0] & codes[1] & codes[2] != 0 {
+        if codes[0] & codes[1] & codes[2] & FRUSTUM != 0 {
             out.stats.triangles += 1;
             continue;
         }
-        // References, not copies: copying the small structs through the stack cost
-        // store-forwarding stalls (written in 8-byte parts, read in 16).
-        let tri = t.map(|i| &scratch.verts[i as usize]);
-        let inside = codes[0] | codes[1] | codes[2] == 0;
-        if inside && !ctx.gbuffer && tri.iter().all(|v| v.pos.is_finite()) {
+        let any = codes[0] | codes[1] | codes[2];
+        // Inside and finite: set up with the vertices' projections, in fours.
+        if any == 0 && !ctx.gbuffer {
             if pending.push(*t) {
                 pending.flush(ctx, &scratch.projected, call.object, draw, out);
             }
             continue;
         }
         pending.flush(ctx, &scratch.projected, call.object, draw, out);
+        // References, not copies: copying the small structs through the stack cost
+        // store-forwarding stalls (written in 8-byte parts, read in 16).
+        let tri = t.map(|i| &scratch.verts[i as usize]);
+        let inside = any & FRUSTUM == 0;
         // Inside the viewport's frustum is inside the clipper's guard band: no clipping,
         // and the vertices' projections are those computed with their transforms.
         let projected = inside.then(|| t.map(|i| &scratch.projected[i as usize]));

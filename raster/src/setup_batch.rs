@@ -7,7 +7,7 @@
 //!   viewport's frustum (most of a frame's), whose fixed-point positions are small
 //!   non-negative integers: the same integer edge functions and depth plane.
 
-use crate::clip::{outcode, ClipVertex};
+use crate::clip::{outcode, ClipVertex, NOT_FINITE};
 use crate::setup::{project, setup_projected, Projected, Rejected, ScreenTri};
 
 /// Appends the outcodes and projections of `verts` (for a `width` × `height` viewport)
@@ -181,6 +181,12 @@ mod avx2 {
             for (bit, plane) in planes.iter().enumerate() {
                 code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(*plane), _mm_set1_epi32(1 << bit)));
             }
+            // NaN or infinite: |v| not below infinity (unordered compares true).
+            let inf = _mm_set1_ps(f32::INFINITY);
+            let huge = |v: __m128| _mm_cmpnlt_ps(_mm_andnot_ps(sign, v), inf);
+            let not_finite = _mm_or_ps(_mm_or_ps(huge(x), huge(y)), _mm_or_ps(huge(z), huge(wc)));
+            let bit = _mm_set1_epi32(NOT_FINITE as i32);
+            code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(not_finite), bit));
             let bytes = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(code, code), code)) as u32;
             codes.extend_from_slice(&bytes.to_le_bytes());
             // Projections: `project`'s f64 operations.
