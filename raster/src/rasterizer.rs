@@ -159,10 +159,6 @@ struct Tile {
     normal: Vec<Vec3>,
     material: Vec<u32>,
     motion: Vec<Vec3>,
-    /// Work in order.
-    bin: Vec<Item>,
-    /// Whether the tile has work for the next flush.
-    queued: bool,
     query_counts: Vec<(u32, Counts)>,
     /// (draw, counts) for runs of triangles of one draw, in bin order.
     draw_counts: Vec<(u32, Counts)>,
@@ -175,6 +171,9 @@ pub struct Rasterizer {
     height: u32,
     channels: Channels,
     tiles: Vec<Tile>,
+    /// Each tile's work for the next flush, in order; apart from the tiles, so binning
+    /// touches a small array rather than a line of each tile.
+    bins: Vec<Vec<Item>>,
     tiles_x: u32,
     view_proj: Mat4,
     view: Mat4,
@@ -220,7 +219,7 @@ impl Rasterizer {
     pub fn new(width: u32, height: u32, channels: Channels) -> Rasterizer {
         let (tx, ty) = (width.div_ceil(TILE), height.div_ceil(TILE));
         let full = channels.gbuffer;
-        let tiles = (0..tx * ty)
+        let tiles: Vec<Tile> = (0..tx * ty)
             .map(|i| {
                 let (x0, y0) = ((i % tx) * TILE, (i / tx) * TILE);
                 let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
@@ -242,8 +241,6 @@ impl Rasterizer {
                     normal: vec![Vec3::ZERO; sized(full)],
                     material: vec![0; sized(full)],
                     motion: vec![Vec3::ZERO; sized(full)],
-                    bin: Vec::new(),
-                    queued: false,
                     query_counts: Vec::new(),
                     draw_counts: Vec::new(),
                     stats: RasterStats::default(),
@@ -254,6 +251,7 @@ impl Rasterizer {
             width,
             height,
             channels,
+            bins: vec![Vec::new(); tiles.len()],
             tiles,
             tiles_x: tx,
             view_proj: Mat4::IDENTITY,
@@ -303,6 +301,7 @@ impl Rasterizer {
         self.queries.clear();
         self.resolved = 0;
         self.dirty.clear();
+        self.bins.iter_mut().for_each(Vec::clear);
         self.draws.clear();
         self.stats = RasterStats::default();
         self.tiles.par_iter_mut().for_each(|t| {
@@ -317,8 +316,6 @@ impl Rasterizer {
             t.normal.fill(Vec3::ZERO);
             t.material.fill(0);
             t.motion.fill(Vec3::ZERO);
-            t.bin.clear();
-            t.queued = false;
             t.query_counts.clear();
             t.draw_counts.clear();
             t.stats = RasterStats::default();
@@ -346,7 +343,7 @@ impl Rasterizer {
             shading: std::mem::take(&mut self.shading),
             stats: RasterStats::default(),
         };
-        let mut bins = Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x };
+        let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
         setup_draw(&ctx, &call, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first));
         self.draw_tris = out.tris;
         self.shading = out.shading;
@@ -398,7 +395,7 @@ impl Rasterizer {
         let tiles_x = self.tiles_x as usize;
         let rows = self.tiles.len() / tiles_x;
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
-        let (arena, tiles) = (&mut self.draw_tris, &mut self.tiles);
+        let (arena, bins) = (&mut self.draw_tris, &mut self.bins);
         // The copy into the frame's arena runs beside the binning, which reads the
         // chunks themselves: done first and alone, it was a serial part of the frame.
         rayon::join(
@@ -408,7 +405,7 @@ impl Rasterizer {
                 }
             },
             || {
-                tiles.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
+                bins.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
                     let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
                     for ((out, _), &first) in chunks.iter().zip(&first) {
                         for (i, st) in out.tris.iter().enumerate() {
@@ -421,7 +418,7 @@ impl Rasterizer {
                             for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
                                 for tx in tx0..=tx1 {
                                     let item = Item::draw((first + i) as u32, st);
-                                    band[(ty - row0) as usize * tiles_x + tx].bin.push(item);
+                                    band[(ty - row0) as usize * tiles_x + tx].push(item);
                                 }
                             }
                         }
@@ -429,12 +426,10 @@ impl Rasterizer {
                 })
             },
         );
-        for (i, t) in self.tiles.iter_mut().enumerate() {
-            if !t.queued && !t.bin.is_empty() {
-                t.queued = true;
-                self.dirty.push(i as u32);
-            }
-        }
+        // Every tile with work, whether it had some before or not (the order of the
+        // dirty tiles changes no result).
+        self.dirty.clear();
+        self.dirty.extend((0..self.bins.len() as u32).filter(|&i| !self.bins[i as usize].is_empty()));
     }
 
     fn context(&self, cull_back: bool) -> SetupContext {
@@ -453,7 +448,7 @@ impl Rasterizer {
         self.shading.append(&mut out.shading);
         let first = self.draw_tris.len();
         self.draw_tris.append(&mut out.tris);
-        let mut bins = Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x };
+        let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
         bins.add(&self.draw_tris, first);
         self.stats += std::mem::take(&mut out.stats);
     }
@@ -493,7 +488,7 @@ impl Rasterizer {
         for i in tris.clone() {
             for tile in tiles_of(&self.query_tris[i as usize], self.tiles_x) {
                 // A tile gets the query once, however many of its triangles touch it.
-                if self.tiles[tile].bin.last().map(|b| b.item) != Some(QUERY_BIT | id) {
+                if self.bins[tile].last().map(|b| b.item) != Some(QUERY_BIT | id) {
                     self.bin(tile, Item { item: QUERY_BIT | id, z_min });
                 }
             }
@@ -530,8 +525,9 @@ impl Rasterizer {
         let y1 = (((0.5 - lo.y * 0.5) * h).ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
         for ty in y0 / TILE..=y1 / TILE {
             for tx in x0 / TILE..=x1 / TILE {
-                let t = &mut self.tiles[(ty * self.tiles_x + tx) as usize];
-                if !t.queued {
+                let i = (ty * self.tiles_x + tx) as usize;
+                let t = &mut self.tiles[i];
+                if self.bins[i].is_empty() {
                     t.refresh_bounds();
                 }
                 if z_min < t.z_max {
@@ -560,10 +556,11 @@ impl Rasterizer {
         // as spreading many over the pool, without its dispatch cost.
         if self.dirty.len() <= 4 {
             for &i in &self.dirty {
-                self.tiles[i as usize].run(&work);
+                self.tiles[i as usize].run(&self.bins[i as usize], &work);
             }
         } else {
-            self.tiles.par_iter_mut().filter(|t| t.queued).for_each(|t| t.run(&work));
+            let bins = &self.bins;
+            self.tiles.par_iter_mut().zip(bins).filter(|(_, b)| !b.is_empty()).for_each(|(t, b)| t.run(b, &work));
         }
         let first = self.resolved;
         let mut counts = vec![Counts::default(); self.queries.len() - first];
@@ -580,8 +577,7 @@ impl Rasterizer {
             }
             t.query_counts.clear();
             t.draw_counts.clear();
-            t.bin.clear();
-            t.queued = false;
+            self.bins[i as usize].clear();
             self.stats += std::mem::take(&mut t.stats);
         }
         self.dirty.clear();
@@ -658,7 +654,7 @@ impl Rasterizer {
 
     /// Appends work to a tile's bin, remembering the tile for the next flush.
     fn bin(&mut self, tile: usize, item: Item) {
-        Bins { tiles: &mut self.tiles, dirty: &mut self.dirty, tiles_x: self.tiles_x }.push(tile, item);
+        Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x }.push(tile, item);
     }
 
     /// Sets up the front faces of a box's triangles into the query arena. A box inside
@@ -768,7 +764,7 @@ const VERTEX_CHUNK: usize = 1024;
 
 /// The tiles' bins, as binning writes them.
 struct Bins<'a> {
-    tiles: &'a mut [Tile],
+    bins: &'a mut [Vec<Item>],
     dirty: &'a mut Vec<u32>,
     tiles_x: u32,
 }
@@ -777,12 +773,11 @@ impl Bins<'_> {
     /// Appends work to a tile's bin, remembering the tile for the next flush.
     #[inline]
     fn push(&mut self, tile: usize, item: Item) {
-        let t = &mut self.tiles[tile];
-        if !t.queued {
-            t.queued = true;
+        let bin = &mut self.bins[tile];
+        if bin.is_empty() {
             self.dirty.push(tile as u32);
         }
-        t.bin.push(item);
+        bin.push(item);
     }
 
     /// Bins `tris[first..]` (indices into the frame's arena) into every tile their
@@ -1072,8 +1067,7 @@ fn prefetch(t: &ScreenTri) {
 }
 
 impl Tile {
-    fn run(&mut self, work: &Work<'_>) {
-        let bin = std::mem::take(&mut self.bin);
+    fn run(&mut self, bin: &[Item], work: &Work<'_>) {
         for (j, &Item { item, z_min }) in bin.iter().enumerate() {
             if let Some(ahead) = bin.get(j + PREFETCH_AHEAD) {
                 // One hidden by the bound as it is now will be hidden when it comes.
@@ -1095,7 +1089,6 @@ impl Tile {
                 self.draw(&work.draw_tris[item as usize], work, item);
             }
         }
-        self.bin = bin;
         // The bound is part of drawing (as a GPU keeps its hierarchical z), done here
         // while the tile is in cache and in parallel, not by the next query.
         self.refresh_bounds();
