@@ -19,7 +19,7 @@ use crate::block::{Block, Kernels, GROUP};
 use crate::clip::{clip_triangle, guard, outcode, ClipVertex, FRUSTUM};
 use crate::hiz::{depth_range, farthest};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
-use crate::setup_batch::{classify_and_project, setup_appending, setup_projected4};
+use crate::setup_batch::{setup_appending, setup_projected4, transform_classify_project};
 use crate::span::{count_span, depth_span, Span};
 use crate::Mesh;
 use glam::{Mat4, Vec3};
@@ -879,20 +879,19 @@ fn setup_draw(
         if top >= scratch.verts.len() {
             let end = (top + 1).next_multiple_of(VERTEX_CHUNK).min(mesh.positions.len());
             let start = scratch.verts.len();
-            scratch.verts.extend(mesh.positions[start..end].iter().map(|&p| {
-                let motion = match call.previous {
-                    Some(prev) if ctx.gbuffer => prev.transform_point3(p) - model.transform_point3(p),
-                    _ => Vec3::ZERO,
-                };
-                ClipVertex { pos: mvp * p.extend(1.0), attr: motion.to_array() }
-            }));
-            classify_and_project(
-                &scratch.verts[start..],
-                ctx.width,
-                ctx.height,
+            transform_classify_project(
+                &mesh.positions[start..end],
+                &mvp,
+                (ctx.width, ctx.height),
+                &mut scratch.verts,
                 &mut scratch.outcodes,
                 &mut scratch.projected,
             );
+            if let (Some(prev), true) = (call.previous, ctx.gbuffer) {
+                for (v, &p) in scratch.verts[start..].iter_mut().zip(&mesh.positions[start..end]) {
+                    v.attr = (prev.transform_point3(p) - model.transform_point3(p)).to_array();
+                }
+            }
         }
         let codes = t.map(|i| scratch.outcodes[i as usize]);
         // All three corners beyond one frustum plane: no sample can be covered.

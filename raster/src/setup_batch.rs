@@ -1,21 +1,25 @@
 //! The setup stage four at a time, in the lanes of AVX2 registers, bit for bit what the
 //! scalar functions (the twins) give:
 //!
-//! - [`classify_and_project`]: vertices' outcodes ([`outcode`]) and projections
-//!   ([`project`]), the same f32 compares and f64 operations in the same order;
+//! - [`transform_classify_project`]: vertices' clip-space positions (glam's
+//!   `Mat4 * Vec4`), outcodes ([`outcode`]) and projections ([`project`]), the same f32
+//!   products, sums and compares and f64 operations in the same order;
 //! - [`setup_projected4`]: triangle setup ([`setup_projected`]) of triangles inside the
 //!   viewport's frustum (most of a frame's), whose fixed-point positions are small
 //!   non-negative integers: the same integer edge functions and depth plane.
 
 use crate::clip::{outcode, ClipVertex, NOT_FINITE};
 use crate::setup::{project, setup_projected, Projected, Rejected, ScreenTri};
+use glam::{Mat4, Vec3};
 
-/// Appends the outcodes and projections of `verts` (for a `width` × `height` viewport)
-/// to `codes` and `projected`.
-pub fn classify_and_project(
-    verts: &[ClipVertex],
-    width: u32,
-    height: u32,
+/// Transforms `positions` by `mvp` and appends the clip-space vertices (with zero
+/// attributes), their outcodes and their projections for a `width` × `height` viewport
+/// to `verts`, `codes` and `projected`.
+pub fn transform_classify_project(
+    positions: &[Vec3],
+    mvp: &Mat4,
+    (width, height): (u32, u32),
+    verts: &mut Vec<ClipVertex>,
     codes: &mut Vec<u8>,
     projected: &mut Vec<Projected>,
 ) {
@@ -23,11 +27,13 @@ pub fn classify_and_project(
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present, checked just above.
-        done = unsafe { avx2::classify_and_project(verts, width, height, codes, projected) };
+        done = unsafe { avx2::transform_classify_project(positions, mvp, (width, height), verts, codes, projected) };
     }
-    for v in &verts[done..] {
+    for &p in &positions[done..] {
+        let v = ClipVertex { pos: *mvp * p.extend(1.0), attr: [0.0; 3] };
         codes.push(outcode(v.pos));
-        projected.push(project(v, width, height));
+        projected.push(project(&v, width, height));
+        verts.push(v);
     }
 }
 
@@ -135,86 +141,126 @@ mod avx2 {
         _mm256_cvtepi32_pd(_mm256_castsi256_si128(low))
     }
 
-    /// Appends the outcodes and projections of the vertices in whole fours; returns how
-    /// many. A lane whose fixed-point position is beyond i32 (far outside the guard band,
-    /// or NaN) takes the scalar projection, which saturates.
+    /// Transforms, classifies and projects the positions in whole fours; returns how
+    /// many. The transform is glam's `Mat4 * Vec4` of `(p, 1)` lane by lane:
+    /// `((c0·x + c1·y) + c2·z) + c3` (the last product, by 1, is exact).
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn classify_and_project(
-        verts: &[ClipVertex],
-        width: u32,
-        height: u32,
+    pub unsafe fn transform_classify_project(
+        positions: &[Vec3],
+        mvp: &Mat4,
+        (width, height): (u32, u32),
+        verts: &mut Vec<ClipVertex>,
         codes: &mut Vec<u8>,
         projected: &mut Vec<Projected>,
     ) -> usize {
+        let c = mvp.to_cols_array();
+        let m = |k: usize| _mm_set1_ps(c[k]);
+        let cols = [
+            [m(0), m(4), m(8), m(12)],
+            [m(1), m(5), m(9), m(13)],
+            [m(2), m(6), m(10), m(14)],
+            [m(3), m(7), m(11), m(15)],
+        ];
+        let fours = positions.chunks_exact(4);
+        let done = positions.len() - fours.remainder().len();
+        for four in fours {
+            // Each position as [x, y, z, ·]: loads of four floats from each position's
+            // first, the last from one float earlier (so as not to read past the slice),
+            // rotated into place.
+            let f = four.as_ptr().cast::<f32>();
+            let last = _mm_loadu_ps(f.add(8));
+            let r = [
+                _mm_loadu_ps(f),
+                _mm_loadu_ps(f.add(3)),
+                _mm_loadu_ps(f.add(6)),
+                _mm_shuffle_ps::<0b00_11_10_01>(last, last),
+            ];
+            let (t0, t1) = (_mm_unpacklo_ps(r[0], r[1]), _mm_unpacklo_ps(r[2], r[3]));
+            let (t2, t3) = (_mm_unpackhi_ps(r[0], r[1]), _mm_unpackhi_ps(r[2], r[3]));
+            let (px, py, pz) = (_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0), _mm_movelh_ps(t2, t3));
+            // Row k of the clip-space positions: glam's order of products and sums.
+            let row = |k: usize| -> __m128 {
+                let [a, b, c, d] = cols[k];
+                _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(a, px), _mm_mul_ps(b, py)), _mm_mul_ps(c, pz)), d)
+            };
+            let (x, y, z, wc) = (row(0), row(1), row(2), row(3));
+            // The vertices, as four clip-space positions (the transpose back).
+            let (t0, t1) = (_mm_unpacklo_ps(x, y), _mm_unpacklo_ps(z, wc));
+            let (t2, t3) = (_mm_unpackhi_ps(x, y), _mm_unpackhi_ps(z, wc));
+            let pos = [_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0), _mm_movelh_ps(t2, t3), _mm_movehl_ps(t3, t2)];
+            let first = verts.len();
+            verts.extend(pos.map(|p| ClipVertex { pos: glam::Vec4::from(p), attr: [0.0; 3] }));
+            classify4([x, y, z, wc], &verts[first..], (width, height), codes, projected);
+        }
+        done
+    }
+
+    /// Outcodes and projections of four clip-space vertices, given as the rows of their
+    /// coordinates (and the vertices themselves, for lanes the scalar projection takes):
+    /// a lane whose fixed-point position is beyond i32 (far outside the guard band, or
+    /// NaN) takes the scalar projection, which saturates.
+    #[inline(always)]
+    unsafe fn classify4(
+        [x, y, z, wc]: [__m128; 4],
+        four: &[ClipVertex],
+        (width, height): (u32, u32),
+        codes: &mut Vec<u8>,
+        projected: &mut Vec<Projected>,
+    ) {
         let (w, h) = (_mm256_set1_pd(width as f64), _mm256_set1_pd(height as f64));
         let (half, one, zero, fixed) =
             (_mm256_set1_pd(0.5), _mm256_set1_pd(1.0), _mm256_setzero_pd(), _mm256_set1_pd(256.0));
         let range = _mm256_set1_pd(2147483647.0);
         let sign = _mm_set1_ps(-0.0);
-        let fours = verts.chunks_exact(4);
-        let done = verts.len() - fours.remainder().len();
-        for four in fours {
-            let r = [
-                _mm_loadu_ps(four[0].pos.as_ref().as_ptr()),
-                _mm_loadu_ps(four[1].pos.as_ref().as_ptr()),
-                _mm_loadu_ps(four[2].pos.as_ref().as_ptr()),
-                _mm_loadu_ps(four[3].pos.as_ref().as_ptr()),
-            ];
-            let (t0, t1) = (_mm_unpacklo_ps(r[0], r[1]), _mm_unpacklo_ps(r[2], r[3]));
-            let (t2, t3) = (_mm_unpackhi_ps(r[0], r[1]), _mm_unpackhi_ps(r[2], r[3]));
-            let (x, y) = (_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0));
-            let (z, wc) = (_mm_movelh_ps(t2, t3), _mm_movehl_ps(t3, t2));
-            // Outcodes: the compares of `outcode`, one bit each.
-            let neg_w = _mm_xor_ps(wc, sign);
-            let planes = [
-                _mm_cmpgt_ps(x, wc),
-                _mm_cmpgt_ps(y, wc),
-                _mm_cmpgt_ps(z, wc),
-                _mm_cmplt_ps(x, neg_w),
-                _mm_cmplt_ps(y, neg_w),
-                _mm_cmplt_ps(z, _mm_setzero_ps()),
-            ];
-            let mut code = _mm_setzero_si128();
-            for (bit, plane) in planes.iter().enumerate() {
-                code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(*plane), _mm_set1_epi32(1 << bit)));
-            }
-            // NaN or infinite: |v| not below infinity (unordered compares true).
-            let inf = _mm_set1_ps(f32::INFINITY);
-            let huge = |v: __m128| _mm_cmpnlt_ps(_mm_andnot_ps(sign, v), inf);
-            let not_finite = _mm_or_ps(_mm_or_ps(huge(x), huge(y)), _mm_or_ps(huge(z), huge(wc)));
-            let bit = _mm_set1_epi32(NOT_FINITE as i32);
-            code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(not_finite), bit));
-            let bytes = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(code, code), code)) as u32;
-            codes.extend_from_slice(&bytes.to_le_bytes());
-            // Projections: `project`'s f64 operations.
-            let inv = _mm256_div_pd(one, _mm256_cvtps_pd(wc));
-            let sx = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_cvtps_pd(x), inv), half), half), w);
-            let sy = _mm256_mul_pd(_mm256_sub_pd(half, _mm256_mul_pd(_mm256_mul_pd(_mm256_cvtps_pd(y), inv), half)), h);
-            let (fx, fx_ok) = round(_mm256_mul_pd(sx, fixed), half, zero, range);
-            let (fy, fy_ok) = round(_mm256_mul_pd(sy, fixed), half, zero, range);
-            let d = _mm256_mul_pd(_mm256_cvtps_pd(z), inv);
-            // `clamp`: a NaN stays NaN (both compares are false).
-            let d = _mm256_blendv_pd(
-                _mm256_blendv_pd(d, zero, _mm256_cmp_pd(d, zero, _CMP_LT_OQ)),
-                one,
-                _mm256_cmp_pd(d, one, _CMP_GT_OQ),
-            );
-            let (fx, fy, d) = (lanes(fx), lanes(fy), lanes_pd(d));
-            let ok = _mm256_movemask_pd(_mm256_and_pd(fx_ok, fy_ok));
-            let mut out = [Projected::default(); 4];
-            for l in 0..4 {
-                out[l] = if ok >> l & 1 == 1 {
-                    Projected { fx: fx[l], fy: fy[l], z: d[l] }
-                } else {
-                    project(&four[l], width, height)
-                };
-            }
-            projected.extend_from_slice(&out);
+        // Outcodes: the compares of `outcode`, one bit each.
+        let neg_w = _mm_xor_ps(wc, sign);
+        let planes = [
+            _mm_cmpgt_ps(x, wc),
+            _mm_cmpgt_ps(y, wc),
+            _mm_cmpgt_ps(z, wc),
+            _mm_cmplt_ps(x, neg_w),
+            _mm_cmplt_ps(y, neg_w),
+            _mm_cmplt_ps(z, _mm_setzero_ps()),
+        ];
+        let mut code = _mm_setzero_si128();
+        for (bit, plane) in planes.iter().enumerate() {
+            code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(*plane), _mm_set1_epi32(1 << bit)));
         }
-        done
+        // NaN or infinite: |v| not below infinity (unordered compares true).
+        let inf = _mm_set1_ps(f32::INFINITY);
+        let huge = |v: __m128| _mm_cmpnlt_ps(_mm_andnot_ps(sign, v), inf);
+        let not_finite = _mm_or_ps(_mm_or_ps(huge(x), huge(y)), _mm_or_ps(huge(z), huge(wc)));
+        let bit = _mm_set1_epi32(NOT_FINITE as i32);
+        code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(not_finite), bit));
+        let bytes = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(code, code), code)) as u32;
+        codes.extend_from_slice(&bytes.to_le_bytes());
+        // Projections: `project`'s f64 operations.
+        let inv = _mm256_div_pd(one, _mm256_cvtps_pd(wc));
+        let sx = _mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_cvtps_pd(x), inv), half), half), w);
+        let sy = _mm256_mul_pd(_mm256_sub_pd(half, _mm256_mul_pd(_mm256_mul_pd(_mm256_cvtps_pd(y), inv), half)), h);
+        let (fx, fx_ok) = round(_mm256_mul_pd(sx, fixed), half, zero, range);
+        let (fy, fy_ok) = round(_mm256_mul_pd(sy, fixed), half, zero, range);
+        let d = _mm256_mul_pd(_mm256_cvtps_pd(z), inv);
+        // `clamp`: a NaN stays NaN (both compares are false).
+        let d = _mm256_blendv_pd(
+            _mm256_blendv_pd(d, zero, _mm256_cmp_pd(d, zero, _CMP_LT_OQ)),
+            one,
+            _mm256_cmp_pd(d, one, _CMP_GT_OQ),
+        );
+        let (fx, fy, d) = (lanes(fx), lanes(fy), lanes_pd(d));
+        let ok = _mm256_movemask_pd(_mm256_and_pd(fx_ok, fy_ok));
+        let mut out = [Projected::default(); 4];
+        for l in 0..4 {
+            out[l] = if ok >> l & 1 == 1 {
+                Projected { fx: fx[l], fy: fy[l], z: d[l] }
+            } else {
+                project(&four[l], width, height)
+            };
+        }
+        projected.extend_from_slice(&out);
     }
 
     /// `setup::round` of each lane (half away from zero, then toward zero to an
@@ -393,39 +439,60 @@ mod tests {
     }
 
     #[test]
-    fn vertices_four_at_a_time_match_the_scalar_outcodes_and_projections() {
+    fn vertices_four_at_a_time_match_the_scalar_transform_outcodes_and_projections() {
         let mut rng = crate::test_rng::Lcg::new(9);
         let mut next = || rng.unit();
         let special = [0.0, -0.0, 1.0, -1.0, 1e-30, 1e30, f32::INFINITY, f32::NAN];
-        let verts: Vec<ClipVertex> = (0..4003)
+        // Positions (x, y, w) that this matrix takes to clip space (x, y, a·w + b, w), so
+        // w is chosen directly: inside, beyond each plane, behind the eye, on planes,
+        // degenerate; and a dense one, that matrix with every entry perturbed.
+        let to_clip =
+            |a: f32, b: f32| Mat4::from_cols_array(&[1., 0., 0., 0., 0., 1., 0., 0., 0., 0., a, 1., 0., 0., b, 0.]);
+        let base = to_clip(0.5, 0.0).to_cols_array();
+        let dense = Mat4::from_cols_array(&std::array::from_fn(|k| base[k] + (next() * 0.4 - 0.2) as f32));
+        let positions: Vec<Vec3> = (0..4003)
             .map(|i| {
-                let mut c = [0f32; 4];
-                for v in c.iter_mut() {
-                    *v = (next() * 4.0 - 2.0) as f32;
-                }
-                // Inside, beyond each plane, behind the eye, on planes, and degenerate w.
-                c[3] = (next() * 3.0 - 0.5) as f32;
+                let mut c = [(next() * 4.0 - 2.0) as f32, (next() * 4.0 - 2.0) as f32, (next() * 3.0 - 0.5) as f32];
                 if i % 7 == 0 {
-                    c[(i / 7) % 4] = special[(i / 28) % special.len()];
+                    c[(i / 7) % 3] = special[(i / 21) % special.len()];
                 }
                 // On the side planes exactly.
-                for (k, m) in [(0, 11), (1, 13), (2, 17)] {
+                for (k, m) in [(0, 11), (1, 13)] {
                     if i % m == 0 {
-                        c[k] = if i % 2 == 0 { c[3] } else { -c[3] };
+                        c[k] = if i % 2 == 0 { c[2] } else { -c[2] };
                     }
                 }
-                ClipVertex { pos: glam::Vec4::from_array(c), attr: [0.0; 3] }
+                Vec3::from_array(c)
             })
             .collect();
-        let (mut codes, mut projected) = (vec![], vec![]);
-        classify_and_project(&verts, 1920, 1080, &mut codes, &mut projected);
-        assert_eq!((codes.len(), projected.len()), (verts.len(), verts.len()));
-        for (i, v) in verts.iter().enumerate() {
-            let (want, got) = (project(v, 1920, 1080), projected[i]);
-            assert_eq!(codes[i], outcode(v.pos), "vertex {i}: {v:?}");
-            assert_eq!((got.fx, got.fy, got.z.to_bits()), (want.fx, want.fy, want.z.to_bits()), "vertex {i}: {v:?}");
+        for (name, mvp) in [
+            ("z = w/2", to_clip(0.5, 0.0)),
+            ("z = w", to_clip(1.0, 0.0)),
+            ("z = 0", to_clip(0.0, 0.0)),
+            ("dense", dense),
+        ] {
+            let (mut verts, mut codes, mut projected) = (vec![], vec![], vec![]);
+            transform_classify_project(&positions, &mvp, (1920, 1080), &mut verts, &mut codes, &mut projected);
+            assert_eq!(
+                (verts.len(), codes.len(), projected.len()),
+                (positions.len(), positions.len(), positions.len())
+            );
+            for (i, &p) in positions.iter().enumerate() {
+                let v = ClipVertex { pos: mvp * p.extend(1.0), attr: [0.0; 3] };
+                // Bit for bit, but any NaN for a NaN (its payload is not part of the result).
+                let bits = |v: glam::Vec4| v.to_array().map(|c| if c.is_nan() { u32::MAX } else { c.to_bits() });
+                assert_eq!(bits(verts[i].pos), bits(v.pos), "{name}, position {i}: {p:?}");
+                assert_eq!(verts[i].attr, [0.0; 3]);
+                let (want, got) = (project(&v, 1920, 1080), projected[i]);
+                assert_eq!(codes[i], outcode(v.pos), "{name}, position {i}: {v:?}");
+                assert_eq!(
+                    (got.fx, got.fy, got.z.to_bits()),
+                    (want.fx, want.fy, want.z.to_bits()),
+                    "{name}, {i}: {v:?}"
+                );
+            }
+            assert!(codes.iter().filter(|&&c| c == 0).count() > 200, "{name}: some vertices inside");
         }
-        assert!(codes.iter().filter(|&&c| c == 0).count() > 200, "some vertices inside");
     }
 
     #[test]
