@@ -319,7 +319,8 @@ mod avx2 {
                 }
             }
         }
-        SpanCount { covered: sum(w.inside), passed: sum(w.passed) }
+        let (covered, passed) = sums(w.inside, w.passed);
+        SpanCount { covered, passed }
     }
 
     /// Blocks taller than this are walked only over the rows each group can reach (see
@@ -432,13 +433,14 @@ mod avx2 {
     }
     use load;
 
-    /// The sum of the eight lanes.
+    /// The sums of the eight lanes of `a` and of `b`, reduced together.
     #[inline(always)]
-    unsafe fn sum(v: __m256i) -> u32 {
-        let s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
-        let s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0b01_00_11_10));
-        let s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0b10_11_00_01));
-        _mm_cvtsi128_si32(s) as u32
+    unsafe fn sums(a: __m256i, b: __m256i) -> (u32, u32) {
+        // [a0+a1, a2+a3, b0+b1, b2+b3 | a4+a5, a6+a7, b4+b5, b6+b7], then the halves.
+        let h = _mm256_hadd_epi32(a, b);
+        let s = _mm_add_epi32(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1));
+        let s = _mm_hadd_epi32(s, s);
+        (_mm_cvtsi128_si32(s) as u32, _mm_extract_epi32(s, 1) as u32)
     }
 
     /// # Safety
