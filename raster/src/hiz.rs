@@ -28,18 +28,26 @@ mod avx2 {
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     pub unsafe fn farthest(depth: &[f32], clear: f32) -> f32 {
-        let (mut hi, target) = (_mm256_setzero_ps(), _mm256_set1_ps(clear));
-        let chunks = depth.chunks_exact(8);
-        let rest = super::farthest_scalar(chunks.remainder(), clear);
-        for c in chunks {
-            let v = _mm256_loadu_ps(c.as_ptr());
-            if _mm256_movemask_ps(_mm256_cmp_ps(v, target, _CMP_EQ_OQ)) != 0 {
+        // No depth exceeds `clear`, so the maximum reaches it exactly when a sample is
+        // at it: tested once per 64 samples (a tile's row), not per load.
+        let (mut hi, target) = ([_mm256_setzero_ps(); 2], _mm256_set1_ps(clear));
+        let rows = depth.chunks_exact(64);
+        let rest = super::farthest_scalar(rows.remainder(), clear);
+        if rest == clear {
+            return clear;
+        }
+        for row in rows {
+            let p = row.as_ptr();
+            for k in (0..8).step_by(2) {
+                hi[0] = _mm256_max_ps(hi[0], _mm256_loadu_ps(p.add(8 * k)));
+                hi[1] = _mm256_max_ps(hi[1], _mm256_loadu_ps(p.add(8 * k + 8)));
+            }
+            if _mm256_movemask_ps(_mm256_cmp_ps(_mm256_max_ps(hi[0], hi[1]), target, _CMP_EQ_OQ)) != 0 {
                 return clear;
             }
-            hi = _mm256_max_ps(hi, v);
         }
         let mut h = [0f32; 8];
-        _mm256_storeu_ps(h.as_mut_ptr(), hi);
+        _mm256_storeu_ps(h.as_mut_ptr(), _mm256_max_ps(hi[0], hi[1]));
         h.iter().fold(rest, |a, &b| a.max(b))
     }
 
@@ -74,7 +82,7 @@ pub fn depth_range(depth: &[f32]) -> (f32, f32) {
 }
 
 /// The farthest of `depth` (0 when empty), where no depth exceeds `clear`: the scan stops
-/// at the first sample still at `clear`, which a tile not yet covered has early.
+/// soon after the first sample still at `clear`, which a tile not yet covered has early.
 pub fn farthest(depth: &[f32], clear: f32) -> f32 {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -91,7 +99,8 @@ mod tests {
     #[test]
     fn the_vector_kernel_matches_its_scalar_twin() {
         let mut seed = 5u32;
-        for len in 0..100usize {
+        // Lengths beyond a few rows of 64 too, where the vector kernel tests per row.
+        for len in (0..100usize).chain([128, 191, 256, 300]) {
             let v: Vec<f32> = (0..len)
                 .map(|_| {
                     seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
