@@ -524,10 +524,9 @@ impl Rasterizer {
         let y0 = (((0.5 - hi.y * 0.5) * h).floor() - 1.0).clamp(0.0, h - 1.0) as u32;
         let y1 = (((0.5 - lo.y * 0.5) * h).ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
         for ty in y0 / TILE..=y1 / TILE {
-            for tx in x0 / TILE..=x1 / TILE {
-                let i = (ty * self.tiles_x + tx) as usize;
-                let t = &mut self.tiles[i];
-                if self.bins[i].is_empty() {
+            let row = (ty * self.tiles_x + x0 / TILE) as usize..=(ty * self.tiles_x + x1 / TILE) as usize;
+            for (t, bin) in self.tiles[row.clone()].iter_mut().zip(&self.bins[row]) {
+                if bin.is_empty() {
                     t.refresh_bounds();
                 }
                 if z_min < t.z_max {
