@@ -499,10 +499,10 @@ impl Rasterizer {
 
     /// The rectangle test of hierarchical z: whether the boxes' screen rectangle lies in
     /// tiles whose farthest depth is nearer than the boxes' nearest point. Depths only
-    /// decrease, so a tile's bound is valid even with draws still pending; a tile with no
-    /// pending work gets its bound refreshed first. Boxes reaching behind the near plane
-    /// are never rejected here.
-    fn hidden_by_tile_bounds(&mut self, boxes: &[Aabb]) -> bool {
+    /// decrease, so a tile's bound is valid even with draws still pending (and a tile
+    /// without pending work is fresh: each run ends with a refresh). Boxes reaching
+    /// behind the near plane are never rejected here.
+    fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi, mut z_min) =
             (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY), f32::INFINITY);
         for b in boxes {
@@ -523,18 +523,10 @@ impl Rasterizer {
         let x1 = (((hi.x * 0.5 + 0.5) * w).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
         let y0 = (((0.5 - hi.y * 0.5) * h).floor() - 1.0).clamp(0.0, h - 1.0) as u32;
         let y1 = (((0.5 - lo.y * 0.5) * h).ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
-        for ty in y0 / TILE..=y1 / TILE {
+        (y0 / TILE..=y1 / TILE).all(|ty| {
             let row = (ty * self.tiles_x + x0 / TILE) as usize..=(ty * self.tiles_x + x1 / TILE) as usize;
-            for (t, bin) in self.tiles[row.clone()].iter_mut().zip(&self.bins[row]) {
-                if bin.is_empty() {
-                    t.refresh_bounds();
-                }
-                if z_min < t.z_max {
-                    return false;
-                }
-            }
-        }
-        true
+            self.tiles[row].iter().all(|t| z_min >= t.z_max)
+        })
     }
 
     /// Runs all recorded work.
