@@ -164,6 +164,8 @@ mod avx2 {
             [m(2), m(6), m(10), m(14)],
             [m(3), m(7), m(11), m(15)],
         ];
+        // Four positions are twelve consecutive floats (glam's `Vec3` is `repr(C)`).
+        const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
         let fours = positions.chunks_exact(4);
         let done = positions.len() - fours.remainder().len();
         for four in fours {
