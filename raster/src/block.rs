@@ -113,25 +113,25 @@ fn count_body<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: b
     c.get()
 }
 
-/// The scalar twin of [`depth_block`] (out of line: the dispatcher, inlined into the
+/// The scalar twin of [`Kernels::depth_block`] (out of line: the dispatch, inlined into the
 /// tile loop, stays small).
 #[inline(never)]
 pub fn depth_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
     depth_body::<true>(b, depth, stride, ids)
 }
 
-/// The scalar twin of [`fill_block`]: every covered sample is written.
+/// The scalar twin of [`Kernels::fill_block`]: every covered sample is written.
 #[inline(never)]
 pub fn fill_block_scalar(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
     depth_body::<false>(b, depth, stride, ids)
 }
 
-/// The scalar twin of [`count_block`].
+/// The scalar twin of [`Kernels::count_block`].
 pub fn count_block_scalar(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
     count_body::<true>(b, depth, stride, any)
 }
 
-/// The scalar twin of [`cover_block`].
+/// The scalar twin of [`Kernels::cover_block`].
 pub fn cover_block_scalar(b: &Block, any: bool) -> SpanCount {
     count_body::<false>(b, &[], 0, any)
 }
