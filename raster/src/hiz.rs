@@ -29,7 +29,7 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     pub unsafe fn farthest(depth: &[f32], clear: f32) -> f32 {
         // No depth exceeds `clear`, so the maximum reaches it exactly when a sample is
-        // at it: tested once per 64 samples (a tile's row), not per load.
+        // at it: tested once per 64 samples, not per load.
         let (mut hi, target) = ([_mm256_setzero_ps(); 2], _mm256_set1_ps(clear));
         let rows = depth.chunks_exact(64);
         let rest = super::farthest_scalar(rows.remainder(), clear);

@@ -25,8 +25,10 @@ use crate::Mesh;
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 
-/// Tile side in pixels.
-pub const TILE: u32 = 64;
+/// Tile side in pixels. Larger tiles split fewer triangles into several blocks (each
+/// with its own setup and partly empty groups at the cut); at 128 a tile's depth buffer
+/// (64 KiB) stays in a core's second-level cache while the tile runs.
+pub const TILE: u32 = 128;
 /// The depth of pixels no draw has covered (the far plane); no drawn depth exceeds it,
 /// since the LESS test writes only depths nearer than what a pixel holds.
 const CLEAR_DEPTH: f32 = 1.0;
