@@ -31,13 +31,13 @@ mod avx2 {
         // No depth exceeds `clear`, so the maximum reaches it exactly when a sample is
         // at it: tested once per 64 samples, not per load.
         let (mut hi, target) = ([_mm256_setzero_ps(); 2], _mm256_set1_ps(clear));
-        let rows = depth.chunks_exact(64);
-        let rest = super::farthest_scalar(rows.remainder(), clear);
+        let runs = depth.chunks_exact(64);
+        let rest = super::farthest_scalar(runs.remainder(), clear);
         if rest == clear {
             return clear;
         }
-        for row in rows {
-            let p = row.as_ptr();
+        for run in runs {
+            let p = run.as_ptr();
             for k in (0..8).step_by(2) {
                 hi[0] = _mm256_max_ps(hi[0], _mm256_loadu_ps(p.add(8 * k)));
                 hi[1] = _mm256_max_ps(hi[1], _mm256_loadu_ps(p.add(8 * k + 8)));
@@ -99,7 +99,7 @@ mod tests {
     #[test]
     fn the_vector_kernel_matches_its_scalar_twin() {
         let mut seed = 5u32;
-        // Lengths beyond a few rows of 64 too, where the vector kernel tests per row.
+        // Lengths beyond a few runs of 64 too, where the vector kernel tests per run.
         for len in (0..100usize).chain([128, 191, 256, 300]) {
             let v: Vec<f32> = (0..len)
                 .map(|_| {
