@@ -9,7 +9,7 @@
 //! - [`avs`] — AV-S, the priority-driven BSP subdivision of view space (3.4.3.1), with
 //!   optional [`geometry_planes`];
 //! - [`avm`] — AV-M, greedy merging with the merge history tree (3.4.3.2, 3.4.4.1);
-//! - [`file`] and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
+//! - [`file`](mod@file) and [`culler`] — the view cell file and rendering from its PVSs (6.2.1);
 //!   [`restricted`] an online algorithm (CHC++) restricted to the PVS (6.2.1);
 //! - [`subset`] — the candidate subsets above a limit;
 //! - [`kd`] and [`auto_bsp`] — the baselines KD-CASM, KD-LASM, KD-VT and the
