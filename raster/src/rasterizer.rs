@@ -195,7 +195,7 @@ pub struct Rasterizer {
     stats: RasterStats,
     scratch: SetupScratch,
     /// [`Rasterizer::draw_many`]'s set-up triangles and scratch, one per chunk of calls.
-    setups: Vec<(SetUp, SetupScratch)>,
+    setups: Vec<(SetUp, SetupScratch, ChunkBins)>,
     kernels: Kernels,
 }
 
@@ -366,14 +366,25 @@ impl Rasterizer {
         if pool.len() < n {
             pool.resize_with(n, Default::default);
         }
-        calls.par_chunks(32).zip(pool[..n].par_iter_mut()).enumerate().for_each(|(c, (chunk, (out, scratch)))| {
-            out.clear();
-            for (i, call) in chunk.iter().enumerate() {
-                setup_draw(&ctx, call, base + (c * 32 + i) as u32, scratch, out, |_, _| {});
-            }
-        });
+        let (tiles, tiles_x) = (self.tiles.len(), self.tiles_x);
+        calls.par_chunks(32).zip(pool[..n].par_iter_mut()).enumerate().for_each(
+            |(c, (chunk, (out, scratch, local)))| {
+                out.clear();
+                local.clear(tiles);
+                // Binned as set up, while the triangles are in this thread's cache (the
+                // G-buffer path bins in `distribute`).
+                let mut bins = Bins { bins: &mut local.bins, dirty: &mut local.touched, tiles_x };
+                for (i, call) in chunk.iter().enumerate() {
+                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, scratch, out, |tris, first| {
+                        if !ctx.gbuffer {
+                            bins.add(tris, first)
+                        }
+                    });
+                }
+            },
+        );
         if self.channels.gbuffer {
-            for (out, _) in &mut pool[..n] {
+            for (out, _, _) in &mut pool[..n] {
                 self.distribute(out);
             }
         } else {
@@ -383,13 +394,14 @@ impl Rasterizer {
         (base..base + calls.len() as u32).map(DrawId).collect()
     }
 
-    /// Bins set-up triangles in parallel over horizontal bands of tiles: each band takes,
-    /// in order, the triangles that reach it, so every tile's bin is the same as binning
-    /// one triangle after the other (depth and id draws; the G-buffer keeps `distribute`).
-    fn distribute_bands(&mut self, chunks: &[(SetUp, SetupScratch)]) {
+    /// Appends the chunks' triangles to the frame's arena and their bins to the tiles',
+    /// in parallel over horizontal bands of tiles: each band takes, chunk after chunk,
+    /// the entries of its tiles, so every tile's bin is the same as binning one triangle
+    /// after the other (depth and id draws; the G-buffer keeps `distribute`).
+    fn distribute_bands(&mut self, chunks: &[(SetUp, SetupScratch, ChunkBins)]) {
         let mut first = Vec::with_capacity(chunks.len());
         let mut n = self.draw_tris.len();
-        for (out, _) in chunks {
+        for (out, _, _) in chunks {
             first.push(n);
             n += out.tris.len();
             self.stats += out.stats;
@@ -398,31 +410,22 @@ impl Rasterizer {
         let rows = self.tiles.len() / tiles_x;
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
         let (arena, bins) = (&mut self.draw_tris, &mut self.bins);
-        // The copy into the frame's arena runs beside the binning, which reads the
-        // chunks themselves: done first and alone, it was a serial part of the frame.
+        // The copy into the frame's arena runs beside the bins' merge, which needs only
+        // where each chunk starts in it: done first and alone, it was a serial part of
+        // the frame.
         rayon::join(
             || {
-                for (out, _) in chunks {
+                for (out, _, _) in chunks {
                     arena.extend_from_slice(&out.tris);
                 }
             },
             || {
                 bins.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
-                    let (row0, row1) = ((b * band_rows) as i32, ((b + 1) * band_rows).min(rows) as i32);
-                    for ((out, _), &first) in chunks.iter().zip(&first) {
-                        for (i, st) in out.tris.iter().enumerate() {
-                            let (ty0, ty1) = (st.bbox[1] / TILE as i32, (st.bbox[3] - 1) / TILE as i32);
-                            if ty1 < row0 || ty0 >= row1 {
-                                continue;
-                            }
-                            let (tx0, tx1) =
-                                ((st.bbox[0] / TILE as i32) as usize, ((st.bbox[2] - 1) / TILE as i32) as usize);
-                            for ty in ty0.max(row0)..=ty1.min(row1 - 1) {
-                                for tx in tx0..=tx1 {
-                                    let item = Item::draw((first + i) as u32, st);
-                                    band[(ty - row0) as usize * tiles_x + tx].push(item);
-                                }
-                            }
+                    let tiles = b * band_rows * tiles_x..b * band_rows * tiles_x + band.len();
+                    for ((_, _, local), &first) in chunks.iter().zip(&first) {
+                        for t in local.touched.iter().map(|&t| t as usize).filter(|t| tiles.contains(t)) {
+                            let items = local.bins[t].iter().map(|i| Item { item: first as u32 + i.item, ..*i });
+                            band[t - tiles.start].extend(items);
                         }
                     }
                 })
@@ -814,6 +817,25 @@ struct SetupScratch {
     projected: Vec<Projected>,
     poly: Vec<ClipVertex>,
     poly_projected: Vec<Projected>,
+}
+
+/// A chunk of draw calls' triangles binned as they were set up (by index into the
+/// chunk's triangles), and the tiles they touched.
+#[derive(Default)]
+struct ChunkBins {
+    bins: Vec<Vec<Item>>,
+    touched: Vec<u32>,
+}
+
+impl ChunkBins {
+    /// Empties it for a frame of `tiles` tiles, keeping its buffers.
+    fn clear(&mut self, tiles: usize) {
+        for &t in &self.touched {
+            self.bins[t as usize].clear();
+        }
+        self.touched.clear();
+        self.bins.resize_with(tiles, Vec::new);
+    }
 }
 
 /// Triangles set up from draw calls, waiting to be binned.

@@ -4,7 +4,7 @@
 use glam::{Mat4, Vec3, Vec4};
 use vislab_raster::clip::{clip_triangle, guard, ClipVertex};
 use vislab_raster::setup::setup;
-use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
+use vislab_raster::{Aabb, Camera, Channels, Counts, DrawCall, Mesh, QueryMode, RasterStats, Rasterizer};
 
 struct Rng(u64);
 impl Rng {
@@ -392,5 +392,75 @@ proptest::proptest! {
     fn query_counts_match_the_reference_on_any_stream(seed in 1000u64..u64::MAX) {
         let (got, expect, _) = random_stream(seed, 2);
         proptest::prop_assert_eq!(got, expect);
+    }
+}
+
+/// What a frame of `meshes` (each drawn as its own call, with queries between parts of
+/// the stream) gave: depth, ids, query results, each call's counts and the statistics;
+/// with `many`, the calls are recorded through `draw_many`.
+fn draw_calls_frame(
+    meshes: &[Mesh],
+    many: bool,
+    threads: usize,
+) -> (Vec<f32>, Vec<u32>, Vec<u64>, Vec<Counts>, RasterStats) {
+    let (w, h) = (300u32, 200u32);
+    let cam = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0);
+    let mut r = Rasterizer::new(w, h, Channels { ids: true, gbuffer: false });
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        r.begin_frame(cam.view(), cam.projection(w as f32 / h as f32));
+        let boxes = [Aabb::new(Vec3::new(-2.0, -1.0, -3.0), Vec3::new(2.0, 1.5, -1.0))];
+        let (mut draws, mut queries) = (vec![], vec![]);
+        // Three parts, so `draw_many` runs more than once before a flush.
+        for part in meshes.chunks(meshes.len().div_ceil(3)) {
+            let first = draws.len() as u32;
+            let calls: Vec<DrawCall> = part
+                .iter()
+                .enumerate()
+                .map(|(i, m)| DrawCall {
+                    mesh: m,
+                    model: Mat4::IDENTITY,
+                    previous: None,
+                    object: first + i as u32,
+                    material: 0,
+                })
+                .collect();
+            if many {
+                draws.extend(r.draw_many(&calls, true));
+            } else {
+                draws.extend(calls.iter().map(|c| r.draw(c.mesh, &c.model, None, c.object, 0, true)));
+            }
+            queries.push(r.query(&boxes, QueryMode::Count));
+        }
+        let results = queries.iter().map(|&q| r.result(q)).collect();
+        let counts = draws.iter().map(|&d| r.draw_counts(d)).collect();
+        let stats = r.stats();
+        let f = r.frame();
+        (f.depth, f.ids, results, counts, stats)
+    })
+}
+
+#[test]
+fn draw_many_gives_what_drawing_one_call_after_the_other_gives() {
+    let mut rng = Rng(11);
+    // More calls than one parallel chunk takes (32), of random triangles over several
+    // tiles, some crossing the near plane.
+    let meshes: Vec<Mesh> = (0..150)
+        .map(|_| {
+            let p = |rng: &mut Rng| Vec3::new(rng.f() * 16.0 - 8.0, rng.f() * 10.0 - 4.0, rng.f() * 17.0 - 12.0);
+            let d = |rng: &mut Rng| Vec3::new(rng.f(), rng.f(), rng.f()) * 3.0 - 1.5;
+            let positions: Vec<Vec3> = (0..10)
+                .flat_map(|_| {
+                    let a = p(&mut rng);
+                    [a, a + d(&mut rng), a + d(&mut rng)]
+                })
+                .collect();
+            Mesh { positions, triangles: (0..10).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect() }
+        })
+        .collect();
+    let one_by_one = draw_calls_frame(&meshes, false, 1);
+    assert!(one_by_one.4.written > 0 && one_by_one.2.iter().any(|&n| n > 0), "the scene draws and a query sees");
+    for threads in [1, 2] {
+        assert!(draw_calls_frame(&meshes, true, threads) == one_by_one, "draw_many on {threads} threads");
     }
 }
