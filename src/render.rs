@@ -4,6 +4,7 @@
 use crate::error::{Error, Result};
 use crate::scenes::LoadedScene;
 use crate::walkthrough::CameraPath;
+use rayon::prelude::*;
 use vislab_raster::{Camera, Channels, DrawCall, Frame, Rasterizer};
 
 /// Checks a resolution before any buffer is allocated, for `copies` frame buffers.
@@ -66,7 +67,9 @@ pub fn render_visible_set(
 pub fn render_all(r: &mut Rasterizer, s: &LoadedScene, camera: &Camera, frame: u32) -> Frame {
     let aspect = r.width() as f32 / r.height() as f32;
     r.begin_frame(camera.view(), camera.projection(aspect));
-    let calls: Vec<_> = s.scene.objects.iter().enumerate().map(|(id, o)| draw_call(o, id, frame)).collect();
+    // In parallel, as the draws' setup: built on one thread, the calls of a city of
+    // 12,000 objects were a serial part of the frame.
+    let calls: Vec<_> = s.scene.objects.par_iter().enumerate().map(|(id, o)| draw_call(o, id, frame)).collect();
     r.draw_many(&calls, true);
     r.frame()
 }

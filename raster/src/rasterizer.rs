@@ -631,10 +631,12 @@ impl Rasterizer {
     /// One buffer of the frame in row-major order (`n` = 0 for a buffer not kept),
     /// copied from the tiles a row of tiles at a time, in parallel.
     fn gather<T: Copy + Default + Send + Sync>(&self, n: usize, buffer: impl Fn(&Tile) -> &[T] + Sync) -> Vec<T> {
-        let mut out = vec![T::default(); n];
         if n == 0 {
-            return out;
+            return Vec::new();
         }
+        // Initialised in parallel too: `vec!` alone was a serial part of the frame.
+        let mut out = Vec::with_capacity(n);
+        out.par_extend(rayon::iter::repeat_n(T::default(), n));
         let (w, tiles_x) = (self.width as usize, self.tiles_x as usize);
         out.par_chunks_mut(w * TILE as usize).zip(self.tiles.par_chunks(tiles_x)).for_each(|(rows, tiles)| {
             for t in tiles {
