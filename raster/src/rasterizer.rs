@@ -555,8 +555,11 @@ impl Rasterizer {
                 self.tiles[i as usize].run(&self.bins[i as usize], &work);
             }
         } else {
-            let bins = &self.bins;
-            self.tiles.par_iter_mut().zip(bins).filter(|(_, b)| !b.is_empty()).for_each(|(t, b)| t.run(b, &work));
+            // One task a tile: a frame's work can sit in a few neighbouring tiles (a city
+            // street: 51% of the tile time in 12 of 48), and rayon's default split ran
+            // such a range on one thread whenever that thread came back to it first.
+            let runs: Vec<_> = self.tiles.iter_mut().zip(&self.bins).filter(|(_, b)| !b.is_empty()).collect();
+            runs.into_par_iter().with_max_len(1).for_each(|(t, b)| t.run(b, &work));
         }
         let first = self.resolved;
         let mut counts = vec![Counts::default(); self.queries.len() - first];
