@@ -447,7 +447,8 @@ fn draw_many_gives_what_drawing_one_call_after_the_other_gives() {
     // tiles, some crossing the near plane.
     let meshes: Vec<Mesh> = (0..150)
         .map(|_| {
-            let p = |rng: &mut Rng| Vec3::new(rng.f() * 16.0 - 8.0, rng.f() * 10.0 - 4.0, rng.f() * 17.0 - 12.0);
+            // Up to z = 10, beyond the eye at z = 8.
+            let p = |rng: &mut Rng| Vec3::new(rng.f() * 16.0 - 8.0, rng.f() * 10.0 - 4.0, rng.f() * 22.0 - 12.0);
             let d = |rng: &mut Rng| Vec3::new(rng.f(), rng.f(), rng.f()) * 3.0 - 1.5;
             let positions: Vec<Vec3> = (0..10)
                 .flat_map(|_| {
@@ -458,6 +459,14 @@ fn draw_many_gives_what_drawing_one_call_after_the_other_gives() {
             Mesh { positions, triangles: (0..10).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect() }
         })
         .collect();
+    let view = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0).view();
+    let crosses_near = |m: &Mesh| {
+        m.triangles.iter().any(|t| {
+            let d = t.map(|i| -view.transform_point3(m.positions[i as usize]).z);
+            d.iter().any(|&d| d < 0.3) && d.iter().any(|&d| d > 0.3)
+        })
+    };
+    assert!(meshes.iter().filter(|m| crosses_near(m)).count() >= 10, "some triangles cross the near plane");
     let one_by_one = draw_calls_frame(&meshes, false, 1);
     assert!(one_by_one.4.written > 0 && one_by_one.2.iter().any(|&n| n > 0), "the scene draws and a query sees");
     for threads in [1, 2] {
