@@ -1,6 +1,8 @@
 //! The command line as a user meets it: exit codes, one-line errors, determinism.
 
-use std::path::PathBuf;
+mod common;
+
+use common::TempDir;
 use std::process::{Command, Output};
 
 fn vislab(args: &[&str], threads: Option<&str>) -> Output {
@@ -16,11 +18,8 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vislab-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn temp(name: &str) -> TempDir {
+    TempDir::new(&format!("cli-{name}"))
 }
 
 #[test]
@@ -56,7 +55,6 @@ fn malformed_obj_files_give_one_line_errors_with_exit_code_2() {
         assert!(err.contains(name), "{name}: error does not name the file: {err}");
         assert!(err.contains(expect), "{name}: expected '{expect}' in: {err}");
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -69,7 +67,6 @@ fn a_valid_obj_loads_with_groups_as_objects() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["triangles"], 3);
     assert_eq!(v["objects"], 2);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -126,7 +123,6 @@ fn paths_round_trip_through_files() {
     }
     let text = std::fs::read_to_string(dir.join("city_street.path")).unwrap();
     assert!(text.starts_with("# vislab camera path"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -157,7 +153,6 @@ fn cull_summary_is_identical_across_thread_counts_and_has_the_documented_keys() 
         );
         assert!(out.status.success(), "{}", stderr(&out));
         outputs.push(std::fs::read(dir.join("summary.json")).unwrap());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
     assert_eq!(outputs[0], outputs[1], "summary.json differs between 1 and 2 threads");
     let v: serde_json::Value = serde_json::from_slice(&outputs[0]).unwrap();
@@ -225,7 +220,6 @@ fn ao_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
             assert!(dir.join(f).is_file(), "{f} missing");
         }
         outputs.push(std::fs::read(dir.join("summary.json")).unwrap());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
     assert_eq!(outputs[0], outputs[1], "summary.json differs between 1 and 2 threads");
     let v: serde_json::Value = serde_json::from_slice(&outputs[0]).unwrap();
@@ -272,8 +266,6 @@ fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     // CHC++ restricted to the PVS draws a subset of what PVS rendering draws.
     let restricted = &s["algorithms"]["chcpp-pvs"];
     assert!(restricted["triangles_per_frame"].as_f64().unwrap() <= pvs["triangles_per_frame"].as_f64().unwrap(), "{s}");
-    std::fs::remove_dir_all(&cull_dir).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -335,7 +327,6 @@ fn explain_writes_the_teaching_views_with_captions() {
         }
         let captions = std::fs::read_to_string(dir.join("captions.txt")).unwrap();
         assert!(captions.lines().count() >= 2, "{view}: captions need two lines");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
     let out = vislab(
         &[
@@ -514,5 +505,4 @@ fn geometry_aligned_planes_on_the_rotated_office_write_cut_cells_that_cull_loads
     assert!(same.status.success(), "{}", stderr(&same));
     let other = cull("0");
     assert_eq!(other.status.code(), Some(2), "{}", stderr(&other));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

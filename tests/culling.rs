@@ -2,6 +2,9 @@
 //! draw every visible leaf and leave no wrong pixel on any frame; CHC++ with all its
 //! components off is CHC; results do not depend on the thread count.
 
+mod common;
+
+use common::TempDir;
 use vislab::cull::{run, Algorithm, FrameRow, Setup};
 use vislab::scenes::{self, Scale};
 use vislab_culling::chcpp::{ChcPlusPlusParams, Components};
@@ -118,8 +121,7 @@ fn open_grid_obj(n: usize) -> String {
 
 #[test]
 fn with_nothing_occluded_chcpp_stays_within_five_percent_of_vfc() {
-    let dir = std::env::temp_dir().join(format!("vislab-open-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("open");
     let obj = dir.join("grid.obj");
     std::fs::write(&obj, open_grid_obj(30)).unwrap();
     let path = dir.join("above.path");
@@ -147,7 +149,6 @@ fn with_nothing_occluded_chcpp_stays_within_five_percent_of_vfc() {
     assert!(rows[0][0].visible_leaves > 50, "the grid should span many leaves: {}", rows[0][0].visible_leaves);
     assert!(rows.iter().flatten().all(|r| r.wrong_pixels == 0));
     assert!(mean(1) <= 1.05 * mean(0), "CHC++ {:.4} ms against VFC {:.4} ms", mean(1), mean(0));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 proptest::proptest! {

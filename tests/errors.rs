@@ -1,13 +1,14 @@
 //! Every CLI error: one line on stderr naming the input and the problem, exit code 2.
 //! One table, one row per case.
 
+mod common;
+
+use common::TempDir;
 use std::process::Command;
 
 #[test]
 fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
-    let dir = std::env::temp_dir().join(format!("vislab-errors-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("errors");
     let write = |name: &str, text: &[u8]| {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
@@ -275,5 +276,4 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         "keep",
         "a refused folder was touched"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }

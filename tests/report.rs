@@ -1,6 +1,9 @@
 //! The quick report opens in a real browser (headless Chromium) with every image
 //! loaded. In CI a missing browser fails the test; elsewhere the test says it skipped.
 
+mod common;
+
+use common::TempDir;
 use std::process::Command;
 
 fn chromium() -> Option<&'static str> {
@@ -11,8 +14,8 @@ fn chromium() -> Option<&'static str> {
 
 #[test]
 fn the_quick_report_loads_every_image_in_a_browser() {
-    let dir = std::env::temp_dir().join(format!("vislab-report-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = TempDir::new("report");
+    let dir = tmp.join("report");
     let out =
         Command::new(env!("CARGO_BIN_EXE_vislab")).args(["report", "--quick", "--out"]).arg(&dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -66,5 +69,4 @@ fn the_quick_report_loads_every_image_in_a_browser() {
         .output()
         .unwrap();
     assert!(s.status.success() && std::fs::metadata(&shot).is_ok_and(|m| m.len() > 10_000), "no screenshot");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

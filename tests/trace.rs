@@ -1,19 +1,17 @@
 //! `vislab trace`: the Chrome trace is valid, the Gantt chart is written, script errors
 //! name their line.
 
+mod common;
+
+use common::TempDir;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn temp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("vislab-trace-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn trace(script: &str, out: &std::path::Path) -> std::process::Output {
-    let file = out.with_extension("script");
+/// Runs `script` (written into `dir`) on the tiny city, output into `dir/out`.
+fn trace(script: &str, dir: &Path) -> (std::process::Output, PathBuf) {
+    let (file, out) = (dir.join("test.script"), dir.join("out"));
     std::fs::write(&file, script).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_vislab"))
+    let o = Command::new(env!("CARGO_BIN_EXE_vislab"))
         .args([
             "trace", "--scene", "city", "--scale", "tiny", "--path", "street", "--frame", "3", "--width", "320",
             "--height", "240",
@@ -21,16 +19,17 @@ fn trace(script: &str, out: &std::path::Path) -> std::process::Output {
         .arg("--script")
         .arg(&file)
         .arg("--out")
-        .arg(out)
-        .arg("--force")
+        .arg(&out)
         .output()
-        .unwrap()
+        .unwrap();
+    (o, out)
 }
 
 #[test]
 fn trace_json_is_chrome_trace_format_and_the_gantt_chart_is_written() {
-    let out = temp("ok");
-    let o = trace("draw 0\ndraw 1\nquery q 20 21 22\nnodes 100\npoll q\nwait q\nquery r 5\nwait r\ndraw all\n", &out);
+    let dir = TempDir::new("trace-ok");
+    let (o, out) =
+        trace("draw 0\ndraw 1\nquery q 20 21 22\nnodes 100\npoll q\nwait q\nquery r 5\nwait r\ndraw all\n", &dir);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
     let events = v["traceEvents"].as_array().expect("traceEvents array");
@@ -70,8 +69,8 @@ fn script_errors_name_the_line_and_exit_with_2() {
         ("draw 0\n\nfly away\n", ":3: cannot read 'fly away'"),
         ("# nothing\n", "the script has no commands"),
     ] {
-        let out = temp("bad");
-        let o = trace(script, &out);
+        let dir = TempDir::new("trace-bad");
+        let (o, _) = trace(script, &dir);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{script}: {err}");
         assert!(err.contains(expect), "{script}: {err}");

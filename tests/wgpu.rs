@@ -3,6 +3,9 @@
 //! need a wgpu adapter — Mesa's lavapipe on a machine without a GPU. In CI (`CI` set) a
 //! missing adapter fails; elsewhere these tests skip with a message.
 
+mod common;
+
+use common::TempDir;
 use vislab::scenes::{self, LoadedScene, Scale};
 use vislab_culling::chcpp::{ChcPlusPlus, ChcPlusPlusParams};
 use vislab_culling::culler::{Culler, FrameInput};
@@ -171,8 +174,8 @@ fn cull_on_wgpu_reports_the_fidelity_of_the_simulator() {
     if gpu(&s).is_none() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("vislab-wgpu-cull-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = TempDir::new("wgpu-cull");
+    let dir = tmp.join("out");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_vislab"))
         .args(["cull", "--scene", "office", "--scale", "tiny", "--path", "orbit", "--frames", "8", "--width", "96"])
         .args(["--height", "72", "--algorithms", "vfc,chcpp", "--backend", "wgpu", "--out", dir.to_str().unwrap()])
@@ -187,7 +190,6 @@ fn cull_on_wgpu_reports_the_fidelity_of_the_simulator() {
     assert!(v["algorithms"]["chcpp"]["queries"]["mean_ratio"].as_f64().unwrap() > 0.0, "{v}");
     assert!((v["algorithms"]["vfc"]["draw_calls"]["mean_ratio"].as_f64().unwrap() - 1.0).abs() < 1e-12, "{v}");
     assert!(dir.join("sim").join("summary.json").is_file());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
