@@ -51,11 +51,10 @@ pub fn render_visible_set(
 ) -> Frame {
     let aspect = r.width() as f32 / r.height() as f32;
     r.begin_frame(camera.view(), camera.projection(aspect));
-    // In parallel, as in `render_all` (rayon's collect keeps the objects' order).
     let calls: Vec<_> = s
         .scene
         .objects
-        .par_iter()
+        .iter()
         .enumerate()
         .filter(|(_, o)| frustum.classify(&o.bounds(frame)) != vislab_raster::Containment::Outside)
         .map(|(id, o)| draw_call(o, id, frame))
