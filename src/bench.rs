@@ -5,15 +5,35 @@ use crate::scenes::{self, Scale};
 use glam::{Mat4, Vec3};
 use serde_json::{json, Value};
 use std::time::Instant;
+use vislab_raster::block::Kernels;
 use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
 
 const RUNS: usize = 5;
 
-/// Runs the workloads whose name contains `only` on each thread count and returns the
-/// JSON report.
-pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
-    let city = scenes::load("city", Scale::Default, 1)?;
-    let street = city.path("city/street")?;
+/// The block kernels named by `--kernels`, or the fastest this CPU runs.
+pub fn block_kernels(name: Option<&str>) -> crate::Result<Kernels> {
+    let Some(name) = name else { return Ok(Kernels::detect()) };
+    Kernels::named(name).ok_or_else(|| {
+        let have: Vec<_> = Kernels::available().iter().map(|k| k.name()).collect();
+        crate::Error::new(
+            format!("--kernels {name}"),
+            format!("not a set of block kernels this CPU runs (it runs {})", have.join(", ")),
+        )
+    })
+}
+
+/// Runs the workloads whose name contains `only` on each thread count, drawing with the
+/// block kernels `k`, and returns the JSON report.
+pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value> {
+    // Only for the city frame: generating the city takes longer than the other workloads.
+    let city = match "city_frame".contains(only) {
+        true => {
+            let city = scenes::load("city", Scale::Default, 1)?;
+            let camera = city.path("city/street")?.camera(0);
+            Some((city, camera))
+        }
+        false => None,
+    };
     let mut workloads = vec![];
     for &n in threads {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -29,7 +49,7 @@ pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
             ];
             for (name, legs, front_to_back) in random.into_iter().filter(|w| w.0.contains(only)) {
                 let mesh = random_triangles(100_000, legs, front_to_back);
-                let mut r = Rasterizer::new(1920, 1080, Channels::default());
+                let mut r = rasterizer(1920, 1080, Channels::default(), k);
                 let (secs, fragments) = median(|| {
                     r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
                     r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
@@ -43,11 +63,10 @@ pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
                     None,
                 ));
             }
-            if "city_frame".contains(only) {
-                let mut r = Rasterizer::new(1024, 768, Channels { ids: true, gbuffer: false });
-                let cam = street.camera(0);
+            if let Some((city, cam)) = &city {
+                let mut r = rasterizer(1024, 768, Channels { ids: true, gbuffer: false }, k);
                 let (secs, fragments) = median(|| {
-                    crate::render::render_all(&mut r, &city, &cam, 0);
+                    crate::render::render_all(&mut r, city, cam, 0);
                     r.stats().fragments
                 });
                 let tris = city.scene.triangle_count() as f64;
@@ -62,12 +81,18 @@ pub fn raster(threads: &[usize], only: &str) -> crate::Result<Value> {
             for (name, covered) in
                 [("query_hiz_reject", true), ("query_partial", false)].into_iter().filter(|w| w.0.contains(only))
             {
-                let ns = query_workload(covered);
+                let ns = query_workload(covered, k);
                 workloads.push(entry(name, n, None, None, Some(ns)));
             }
         });
     }
-    Ok(json!({"machine": machine(), "workloads": workloads}))
+    Ok(json!({"machine": format!("{}, block kernels {}", machine(), k.name()), "workloads": workloads}))
+}
+
+fn rasterizer(width: u32, height: u32, channels: Channels, k: Kernels) -> Rasterizer {
+    let mut r = Rasterizer::new(width, height, channels);
+    r.set_block_kernels(k);
+    r
 }
 
 fn entry(name: &str, threads: usize, mtri: Option<f64>, gpix: Option<f64>, ns: Option<f64>) -> Value {
@@ -112,7 +137,7 @@ pub fn random_triangles(n: usize, legs: f32, front_to_back: bool) -> Mesh {
 
 /// Nanoseconds per 96×54-pixel box query at 1920×1080: behind a full-screen occluder
 /// (`covered`, rejected by hierarchical z), or over a buffer whose left half is covered.
-fn query_workload(covered: bool) -> f64 {
+fn query_workload(covered: bool, k: Kernels) -> f64 {
     let (w, h) = (1920u32, 1080u32);
     let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
     let aspect = w as f32 / h as f32;
@@ -135,7 +160,7 @@ fn query_workload(covered: bool) -> f64 {
             Aabb::new(c - e, c + e)
         })
         .collect();
-    let mut r = Rasterizer::new(w, h, Channels::default());
+    let mut r = rasterizer(w, h, Channels::default(), k);
     let mut times: Vec<f64> = (0..=RUNS).map(|_| queries_once(&mut r, &cam, aspect, &wall, &boxes)).skip(1).collect();
     times.sort_by(f64::total_cmp);
     times[RUNS / 2]

@@ -94,6 +94,10 @@ pub enum Command {
         /// Run only the workloads whose name contains this text.
         #[arg(long, default_value = "")]
         only: String,
+        /// raster: the block kernels to draw with, scalar, avx2 or avx512 (default: the
+        /// fastest this CPU runs; every set gives the same images).
+        #[arg(long)]
+        kernels: Option<String>,
     },
     /// Replay a device command script for one frame on the simulated device and write its
     /// timeline: trace.json (Chrome trace format, opens in Perfetto), timeline.png/svg
@@ -434,7 +438,10 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             crate::say!("wrote color.png, ids.png, depth.exr, gbuffer.exr to {}", dir.root().display());
             Ok(())
         }
-        Command::Bench { what, threads, only } => {
+        Command::Bench { what, threads, only, kernels } => {
+            if let Some(k) = kernels.as_ref().filter(|_| what != "raster") {
+                return Err(Error::new(format!("--kernels {k}"), "only `bench raster` chooses block kernels"));
+            }
             if what == "ao" {
                 let n = threads.unwrap_or(2);
                 if n == 0 {
@@ -466,7 +473,8 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 Some(n) => vec![n],
                 None => vec![1, 2],
             };
-            let v = crate::bench::raster(&threads, &only)?;
+            let k = crate::bench::block_kernels(kernels.as_deref())?;
+            let v = crate::bench::raster(&threads, &only, k)?;
             crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
             Ok(())
         }

@@ -506,3 +506,23 @@ fn geometry_aligned_planes_on_the_rotated_office_write_cut_cells_that_cull_loads
     let other = cull("0");
     assert_eq!(other.status.code(), Some(2), "{}", stderr(&other));
 }
+
+#[test]
+fn bench_raster_prints_the_documented_json_with_its_block_kernels() {
+    let out = vislab(&["bench", "raster", "--only", "query", "--threads", "1", "--kernels", "scalar"], None);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(keys, ["machine", "workloads"]);
+    assert!(v["machine"].as_str().unwrap().ends_with(", block kernels scalar"), "{v}");
+    let w = v["workloads"].as_array().unwrap();
+    let names: Vec<&str> = w.iter().map(|w| w["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["query_hiz_reject", "query_partial"]);
+    for w in w {
+        let keys: Vec<&str> = w.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        assert_eq!(keys, ["name", "threads", "mtri_per_s", "gpix_per_s", "ns_per_query"]);
+        assert_eq!(w["threads"], 1);
+        assert!(w["mtri_per_s"].is_null() && w["gpix_per_s"].is_null(), "{w}");
+        assert!(w["ns_per_query"].as_f64().unwrap() > 0.0, "{w}");
+    }
+}

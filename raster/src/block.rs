@@ -590,6 +590,22 @@ impl Kernels {
         *Kernels::available().last().expect("the scalar kernels run everywhere")
     }
 
+    /// The set's name: `scalar`, `avx2` or `avx512`.
+    pub fn name(self) -> &'static str {
+        match self.0 {
+            Isa::Scalar => "scalar",
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => "avx2",
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => "avx512",
+        }
+    }
+
+    /// The set named `name`, if this CPU runs it.
+    pub fn named(name: &str) -> Option<Kernels> {
+        Kernels::available().into_iter().find(|k| k.name() == name)
+    }
+
     /// Every set of kernels this CPU runs, slowest first (tests compare each with the
     /// scalar twins).
     pub fn available() -> Vec<Kernels> {

@@ -276,6 +276,17 @@ impl Rasterizer {
         self.width
     }
 
+    /// The block kernels drawing uses: the fastest this CPU runs unless set.
+    pub fn block_kernels(&self) -> Kernels {
+        self.kernels
+    }
+
+    /// Draws with another set of block kernels (results are the same with every set;
+    /// for comparing their speed).
+    pub fn set_block_kernels(&mut self, k: Kernels) {
+        self.kernels = k;
+    }
+
     pub fn height(&self) -> u32 {
         self.height
     }

@@ -2,6 +2,7 @@
 //! query counts against a deliberately simple per-pixel reference, thread independence.
 
 use glam::{Mat4, Vec3, Vec4};
+use vislab_raster::block::Kernels;
 use vislab_raster::clip::{clip_triangle, guard, ClipVertex};
 use vislab_raster::setup::setup;
 use vislab_raster::{Aabb, Camera, Channels, Counts, DrawCall, Mesh, QueryMode, RasterStats, Rasterizer};
@@ -288,13 +289,16 @@ impl Reference {
     }
 }
 
-fn random_stream(seed: u64, threads: usize) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
+/// A random stream of draws and queries on `threads` threads with block kernels `k`: the
+/// queries' counts, the reference's, and the final depth (checked against the reference).
+fn random_stream(seed: u64, threads: usize, k: Kernels) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
     let (w, h) = (150u32, 110u32);
     let cam = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0);
     let vp = cam.view_projection(w as f32 / h as f32);
     let mut rng = Rng(seed);
     let mut reference = Reference { w, h, depth: vec![1.0; (w * h) as usize], vp };
     let mut r = Rasterizer::new(w, h, Channels::default());
+    r.set_block_kernels(k);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let (mut got, mut expect) = (vec![], vec![]);
     pool.install(|| {
@@ -304,7 +308,9 @@ fn random_stream(seed: u64, threads: usize) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
             let p = |rng: &mut Rng| Vec3::new(rng.f() * 12.0 - 6.0, rng.f() * 8.0 - 3.0, rng.f() * 14.0 - 10.0);
             if rng.f() < 0.7 {
                 let a = p(&mut rng);
-                let tri = [a, a + (p(&mut rng) - a) * 1.2, a + (p(&mut rng) - a) * 1.2];
+                // Large triangles take the spans, small ones the block kernels.
+                let size = if rng.f() < 0.5 { 1.2 } else { 0.1 };
+                let tri = [a, a + (p(&mut rng) - a) * size, a + (p(&mut rng) - a) * size];
                 let mesh = Mesh { positions: tri.to_vec(), triangles: vec![[0, 1, 2]] };
                 r.draw(&mesh, &Mat4::IDENTITY, None, step, 0, false);
                 reference.draw(tri);
@@ -335,9 +341,12 @@ fn random_stream(seed: u64, threads: usize) -> (Vec<u64>, Vec<u64>, Vec<f32>) {
 fn query_counts_equal_the_simple_reference_on_random_streams() {
     let mut all = vec![];
     for seed in 1..=6 {
-        let (got, expect, _) = random_stream(seed, 2);
-        assert_eq!(got, expect, "seed {seed}");
-        all.extend(expect);
+        // Every set of block kernels this CPU runs gives the reference's counts and depth.
+        for k in Kernels::available() {
+            let (got, expect, _) = random_stream(seed, 2, k);
+            assert_eq!(got, expect, "seed {seed}, {k:?}");
+        }
+        all.extend(random_stream(seed, 2, Kernels::detect()).1);
     }
     let hidden = all.iter().filter(|&&n| n == 0).count();
     assert!(hidden > 5 && hidden + 5 < all.len(), "streams do not exercise both outcomes: {hidden} of {}", all.len());
@@ -346,7 +355,7 @@ fn query_counts_equal_the_simple_reference_on_random_streams() {
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     for seed in [11, 12] {
-        assert_eq!(random_stream(seed, 1), random_stream(seed, 2));
+        assert_eq!(random_stream(seed, 1, Kernels::detect()), random_stream(seed, 2, Kernels::detect()));
     }
 }
 
@@ -390,7 +399,7 @@ proptest::proptest! {
     /// final depth equal the per-pixel reference's.
     #[test]
     fn query_counts_match_the_reference_on_any_stream(seed in 1000u64..u64::MAX) {
-        let (got, expect, _) = random_stream(seed, 2);
+        let (got, expect, _) = random_stream(seed, 2, Kernels::detect());
         proptest::prop_assert_eq!(got, expect);
     }
 }
