@@ -276,19 +276,14 @@ impl Rasterizer {
         self.width
     }
 
-    /// The block kernels drawing uses: the fastest this CPU runs unless set.
-    pub fn block_kernels(&self) -> Kernels {
-        self.kernels
-    }
-
-    /// Draws with another set of block kernels (results are the same with every set;
-    /// for comparing their speed).
-    pub fn set_block_kernels(&mut self, k: Kernels) {
-        self.kernels = k;
-    }
-
     pub fn height(&self) -> u32 {
         self.height
+    }
+
+    /// Draws with another set of block kernels than the fastest this CPU runs (results
+    /// are the same with every set; for comparing their speed).
+    pub fn set_block_kernels(&mut self, k: Kernels) {
+        self.kernels = k;
     }
 
     /// Bytes the buffers of a `width` × `height` frame with `channels` take, so callers
