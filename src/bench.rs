@@ -22,9 +22,18 @@ pub fn block_kernels(name: Option<&str>) -> crate::Result<Kernels> {
     })
 }
 
+/// A pool of `n` threads for a benchmark's `--threads`.
+pub fn thread_pool(n: usize) -> crate::Result<rayon::ThreadPool> {
+    if n == 0 {
+        return Err(crate::Error::new("--threads 0", "thread count must be at least 1"));
+    }
+    rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| crate::Error::new("--threads", e.to_string()))
+}
+
 /// Runs the workloads whose name contains `only` on each thread count, drawing with the
 /// block kernels `k`, and returns the JSON report.
 pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value> {
+    let pools = threads.iter().map(|&n| Ok((n, thread_pool(n)?))).collect::<crate::Result<Vec<_>>>()?;
     // Only for the city frame: generating the city takes longer than the other workloads.
     let city = match "city_frame".contains(only) {
         true => {
@@ -35,11 +44,7 @@ pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value>
         false => None,
     };
     let mut workloads = vec![];
-    for &n in threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| crate::Error::new("--threads", e.to_string()))?;
+    for (n, pool) in pools {
         pool.install(|| {
             let random = [
                 ("random10_b2f", 10.0, false),

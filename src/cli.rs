@@ -84,11 +84,12 @@ pub enum Command {
         out: PathBuf,
     },
     /// Benchmarks printed as JSON: `raster` (rasterizer workloads), `device` (the
-    /// simulated device's bookkeeping against plain rasterization).
+    /// simulated device's bookkeeping against plain rasterization), `ao` (thesis table
+    /// 5.2: SSAO and TSSAO frame times).
     Bench {
-        /// Which benchmark: raster, device or ao (thesis table 5.2).
+        /// Which benchmark: raster, device or ao.
         what: String,
-        /// Thread count; both 1 and 2 when not given.
+        /// Thread count (raster: both 1 and 2 when not given; ao: 2; device: the pool's).
         #[arg(long)]
         threads: Option<usize>,
         /// Run only the workloads whose name contains this text.
@@ -443,14 +444,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 return Err(Error::new(format!("--kernels {k}"), "only `bench raster` chooses block kernels"));
             }
             if what == "ao" {
-                let n = threads.unwrap_or(2);
-                if n == 0 {
-                    return Err(Error::new("--threads 0", "thread count must be at least 1"));
-                }
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build()
-                    .map_err(|e| Error::new("--threads", e.to_string()))?;
+                let pool = crate::bench::thread_pool(threads.unwrap_or(2))?;
                 for k2 in [8, 16] {
                     let v = pool.install(|| crate::ao_bench::ao(k2))?;
                     crate::say!(
@@ -461,18 +455,17 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                 return Ok(());
             }
             if what == "device" {
-                let v = crate::bench::device()?;
+                let v = match threads {
+                    Some(n) => crate::bench::thread_pool(n)?.install(crate::bench::device)?,
+                    None => crate::bench::device()?,
+                };
                 crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
                 return Ok(());
             }
             if what != "raster" {
                 return Err(Error::new(format!("bench {what}"), "unknown benchmark (expected raster, device or ao)"));
             }
-            let threads = match threads {
-                Some(0) => return Err(Error::new("--threads 0", "thread count must be at least 1")),
-                Some(n) => vec![n],
-                None => vec![1, 2],
-            };
+            let threads = threads.map_or(vec![1, 2], |n| vec![n]);
             let k = crate::bench::block_kernels(kernels.as_deref())?;
             let v = crate::bench::raster(&threads, &only, k)?;
             crate::say!("{}", serde_json::to_string_pretty(&v).map_err(|e| Error::new("bench", e.to_string()))?);
