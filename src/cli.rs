@@ -92,7 +92,7 @@ pub enum Command {
         /// Thread count (raster: both 1 and 2 when not given; ao: 2; device: the pool's).
         #[arg(long)]
         threads: Option<usize>,
-        /// Run only the workloads whose name contains this text.
+        /// raster: run only the workloads whose name contains this text.
         #[arg(long, default_value = "")]
         only: String,
         /// raster: the block kernels to draw with, scalar, avx2 or avx512 (default: the
@@ -442,6 +442,9 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
         Command::Bench { what, threads, only, kernels } => {
             if let Some(k) = kernels.as_ref().filter(|_| what != "raster") {
                 return Err(Error::new(format!("--kernels {k}"), "only `bench raster` chooses block kernels"));
+            }
+            if !only.is_empty() && what != "raster" {
+                return Err(Error::new(format!("--only {only}"), "only `bench raster` selects workloads"));
             }
             if what == "ao" {
                 let pool = crate::bench::thread_pool(threads.unwrap_or(2))?;
