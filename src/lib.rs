@@ -43,6 +43,7 @@ pub mod render;
 pub mod report;
 pub mod report_ao;
 pub mod report_geometry;
+pub mod report_raster;
 pub mod report_subdivide;
 pub mod report_viewcells;
 pub mod report_wgpu;

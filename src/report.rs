@@ -4,7 +4,8 @@
 //! city and powerplant walkthroughs with the reproduction table of thesis 4.4, and
 //! ambient occlusion on the cathedral (chapter 5), view cells on the city and the office
 //! (3.2–3.4), the interleaved subdivision on the same two (3.5), and the wgpu backend's
-//! cross-check and the simulator's fidelity.
+//! cross-check and the simulator's fidelity; after the scenes, the rasterizer's speed on
+//! the machine the report runs on.
 
 use crate::charts::{self, Chart};
 use crate::cull::{run, Algorithm, Setup};
@@ -37,6 +38,7 @@ pub fn run_report(out: &OutDir, quick: bool) -> Result<()> {
     let flag = if quick { " --quick" } else { "" };
     let mut html = String::new();
     html += &scene_section(out, &plan, flag)?;
+    html += &crate::report_raster::raster_section(out, quick)?;
     html += &culling_section(out, &plan)?;
     html += &crate::report_ao::ao_section(out, &crate::report_ao::AoPlan::new(quick))?;
     html += &crate::report_viewcells::viewcell_section(out, &crate::report_viewcells::ViewCellPlan::new(quick))?;

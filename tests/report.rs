@@ -22,6 +22,15 @@ fn the_quick_report_loads_every_image_in_a_browser() {
     let index = dir.join("index.html");
     let html = std::fs::read_to_string(&index).unwrap();
     assert!(html.contains("<h2>Online occlusion culling"), "the culling section is missing");
+    assert!(html.contains("<h2>The rasterizer on this machine"), "the rasterizer section is missing");
+    let bench: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("raster_bench.json")).unwrap()).unwrap();
+    let names: Vec<&str> = bench["workloads"].as_array().unwrap().iter().map(|w| w["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        ["query_hiz_reject", "query_partial", "query_hiz_reject", "query_partial"],
+        "one and two threads"
+    );
     let Some(browser) = chromium() else {
         assert!(std::env::var_os("CI").is_none(), "CI needs chromium for the browser test (.ci/run installs it)");
         eprintln!("skipped: no chromium on this machine");
