@@ -43,7 +43,13 @@ pub fn raster_section(out: &OutDir, quick: bool) -> Result<String> {
     };
     let mut rows = String::new();
     for (name, about, target) in WORKLOADS {
-        let (Some(one), Some(two)) = (figure(name, 1), figure(name, 2)) else { continue };
+        // The benchmark's own selection rule: a workload it ran must have both figures, so
+        // a renamed workload fails the report instead of dropping its row.
+        if !name.contains(only) {
+            continue;
+        }
+        let missing = || crate::Error::new("raster_bench.json", format!("no figures for {name}"));
+        let (one, two) = (figure(name, 1).ok_or_else(missing)?, figure(name, 2).ok_or_else(missing)?);
         let (unit, goal, met) = match target {
             Target::Mtri(t) => ("Mtri/s", format!("1 thread ≥ {t} Mtri/s"), one >= t),
             Target::Ns(t) => ("ns", format!("1 thread ≤ {t} ns"), one <= t),

@@ -341,12 +341,15 @@ fn random_stream(seed: u64, threads: usize, k: Kernels) -> (Vec<u64>, Vec<u64>, 
 fn query_counts_equal_the_simple_reference_on_random_streams() {
     let mut all = vec![];
     for seed in 1..=6 {
-        // Every set of block kernels this CPU runs gives the reference's counts and depth.
+        // Every set of block kernels this CPU runs gives the reference's counts and depth
+        // (the reference's own counts are the same for every set).
         for k in Kernels::available() {
             let (got, expect, _) = random_stream(seed, 2, k);
             assert_eq!(got, expect, "seed {seed}, {k:?}");
+            if k == Kernels::detect() {
+                all.extend(expect);
+            }
         }
-        all.extend(random_stream(seed, 2, Kernels::detect()).1);
     }
     let hidden = all.iter().filter(|&&n| n == 0).count();
     assert!(hidden > 5 && hidden + 5 < all.len(), "streams do not exercise both outcomes: {hidden} of {}", all.len());
