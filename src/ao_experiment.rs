@@ -99,6 +99,17 @@ impl AoSetup<'_> {
         positive("raytrace-spp", self.raytrace_spp)?;
         positive("converged-samples", self.converged_samples)?;
         positive("frames", self.frames)?;
+        let at_most = |name: &str, v: u32, max: u32, why: &str| {
+            if v > max {
+                Err(Error::new(format!("--{name} {v}"), format!("at most {max} per pixel ({why})")))
+            } else {
+                Ok(())
+            }
+        };
+        let table = vislab_ao::kernel::TABLE as u32;
+        at_most("samples", self.samples, table, "the sample table's size")?;
+        at_most("converged-samples", self.converged_samples, table, "the sample table's size")?;
+        at_most("raytrace-spp", self.raytrace_spp, vislab_ao::raytraced::MAX_SPP, "a bound against mistyped counts")?;
         if self.methods.is_empty() {
             return Err(Error::new("--methods", "name at least one method"));
         }

@@ -23,7 +23,8 @@ Start with `vislab report`, which runs the default experiments and writes out/re
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
-    /// Refuse resolutions whose frame buffers would need more than this many MiB.
+    /// Refuse runs whose frame buffers (or view cells' visibility samples) would need more
+    /// than this many MiB.
     #[arg(long, global = true, default_value_t = 4096)]
     pub max_memory_mb: u64,
 }
@@ -560,6 +561,9 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             if batch == 0 {
                 return Err(Error::new("--batch 0", "batch size must be at least 1"));
             }
+            if study_frames == 0 {
+                return Err(Error::new("--study-frames 0", "frame count must be at least 1"));
+            }
             if algorithms.is_empty() {
                 return Err(Error::new("--algorithms", "name at least one algorithm"));
             }
@@ -624,8 +628,8 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             Ok(())
         }
         Command::Ao(args) => crate::ao_cli::run(&args, memory_limit),
-        Command::Viewcells(args) => crate::viewcells_cli::run(&args),
-        Command::Subdivide(args) => crate::subdivide_cli::run(&args),
+        Command::Viewcells(args) => crate::viewcells_cli::run(&args, memory_limit),
+        Command::Subdivide(args) => crate::subdivide_cli::run(&args, memory_limit),
         Command::Explain {
             what,
             view: ViewArgs { scene, path, frame },

@@ -103,6 +103,16 @@ pub fn validate(setup: &ViewCellSetup<'_>) -> Result<()> {
     if setup.cells == 0 {
         return Err(Error::new("--cells 0", "need at least one view cell"));
     }
+    // AV-S subdivides to the larger of the two counts (AV-M merges from there); a limit of
+    // one cell per sample only stops counts no sampling could inform.
+    let (option, most) =
+        if setup.cells >= setup.elementary { ("--cells", setup.cells) } else { ("--elementary", setup.elementary) };
+    if most > setup.samples as usize {
+        return Err(Error::new(
+            format!("{option} {most}"),
+            format!("more view cells than construction samples ({}): at most one cell per sample", setup.samples),
+        ));
+    }
     if setup.scene.scene.triangle_count() == 0 {
         return Err(Error::new(format!("--scene {}", setup.scene.scene.name), "the scene has no triangles"));
     }
@@ -117,6 +127,23 @@ pub fn validate(setup: &ViewCellSetup<'_>) -> Result<()> {
                 format!("unknown method (expected {})", METHODS.join(", ")),
             ));
         }
+    }
+    Ok(())
+}
+
+/// Refuses sample counts whose visibility segments alone (construction and evaluation
+/// samples are kept whole, one segment or more each) would take more than `limit` bytes.
+pub fn check_sample_memory(samples: u32, eval_samples: u32, limit: u64) -> Result<()> {
+    let bytes = (samples as u64 + eval_samples as u64) * std::mem::size_of::<Segment>() as u64;
+    if bytes > limit {
+        return Err(Error::new(
+            format!("--samples {samples} --eval-samples {eval_samples}"),
+            format!(
+                "their visibility segments would take at least {} MiB, over the limit of {} MiB (raise it with --max-memory-mb)",
+                bytes >> 20,
+                limit >> 20
+            ),
+        ));
     }
     Ok(())
 }

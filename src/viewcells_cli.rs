@@ -57,7 +57,8 @@ pub struct ViewcellsArgs {
 }
 
 /// Parses the options, runs the experiment and writes its outputs.
-pub fn run(a: &ViewcellsArgs) -> Result<()> {
+pub fn run(a: &ViewcellsArgs, memory_limit: u64) -> Result<()> {
+    crate::viewcells::check_sample_memory(a.samples, a.eval_samples, memory_limit)?;
     let distribution = Distribution::parse(&a.distribution).ok_or_else(|| {
         Error::new(
             format!("--distribution {}", a.distribution),

@@ -15,6 +15,10 @@ use obvhs::BvhBuildParams;
 use rayon::prelude::*;
 use std::time::Duration;
 
+/// The most rays a pixel of the reference takes: 128 times the report's, a bound against
+/// mistyped counts (its table of directions is allocated whole).
+pub const MAX_SPP: u32 = 65_536;
+
 /// A scene frozen at one frame, ready for AO rays.
 pub struct RayTracer {
     bvh: CwBvh,

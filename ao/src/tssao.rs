@@ -82,6 +82,13 @@ impl TssaoParams {
         if self.n_max == 0 {
             return Err("n_max must be at least 1".into());
         }
+        // Sample indices wrap around the table: a pixel's samples beyond it repeat points.
+        if self.k1.max(self.k2).max(self.n_max) as usize > TABLE {
+            let (k1, k2, n) = (self.k1, self.k2, self.n_max);
+            return Err(format!(
+                "k1 ({k1}), k2 ({k2}) and n_max ({n}) must be at most {TABLE}, the sample table's size"
+            ));
+        }
         if !(self.kernel.radius > 0.0 && self.kernel.radius.is_finite()) {
             return Err(format!("the AO radius must be positive, got {}", self.kernel.radius));
         }
