@@ -22,10 +22,17 @@ pub fn block_kernels(name: Option<&str>) -> crate::Result<Kernels> {
     })
 }
 
+/// The most threads a benchmark takes: far beyond any machine's cores it measures only
+/// the scheduler, and a mistyped count would spawn threads until the system refuses.
+const MAX_THREADS: usize = 1024;
+
 /// A pool of `n` threads for a benchmark's `--threads`.
 pub fn thread_pool(n: usize) -> crate::Result<rayon::ThreadPool> {
     if n == 0 {
         return Err(crate::Error::new("--threads 0", "thread count must be at least 1"));
+    }
+    if n > MAX_THREADS {
+        return Err(crate::Error::new(format!("--threads {n}"), format!("thread count must be at most {MAX_THREADS}")));
     }
     rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| crate::Error::new("--threads", e.to_string()))
 }

@@ -345,6 +345,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),
         (vec!["bench", "device", "--threads", "0"], "--threads 0: thread count must be at least 1"),
         (vec!["bench", "ao", "--threads", "0"], "--threads 0: thread count must be at least 1"),
+        (vec!["bench", "raster", "--threads", "4294967296"], "--threads 4294967296: thread count must be at most 1024"),
         (vec!["bench", "raster", "--kernels", "sse9"], "--kernels sse9: not a set of block kernels this CPU runs"),
         (vec!["bench", "ao", "--kernels", "scalar"], "--kernels scalar: only `bench raster` chooses block kernels"),
         (vec!["bench", "device", "--only", "city"], "--only city: only `bench raster` selects workloads"),
