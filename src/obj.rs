@@ -3,8 +3,9 @@
 //! since objects are the unit of culling.
 //!
 //! tobj reports errors without a position, so the file is first checked line by line:
-//! a binary, empty or truncated file, a malformed statement, a NaN or infinite
-//! coordinate, or a face index out of range is an [`Error`] naming the file and line.
+//! a binary, empty or truncated file, a malformed statement, a NaN, infinite or huge
+//! ([`MAX_COORDINATE`]) coordinate, or a face index out of range is an [`Error`] naming
+//! the file and line.
 
 use crate::error::{Error, Result};
 use glam::Vec3;
@@ -13,6 +14,11 @@ use vislab_raster::{Material, Mesh, Motion, Object, Scene};
 
 /// Largest object made from one OBJ group; bigger ones are split.
 pub const MAX_OBJECT_TRIANGLES: usize = 20_000;
+
+/// Largest vertex coordinate magnitude: the BVHs' squared extents and summed surface
+/// areas stay finite in f32 up to this (at 1e20 a ray-tracing BVH build fails), with
+/// room for millions of triangles.
+pub const MAX_COORDINATE: f32 = 1e15;
 
 /// Loads an OBJ file as a scene.
 pub fn load(path: &Path) -> Result<Scene> {
@@ -77,6 +83,9 @@ pub fn validate(bytes: &[u8], name: &str) -> Result<()> {
                     let v: f32 = a.parse().map_err(|_| err(format!("'{word}': '{a}' is not a number")))?;
                     if !v.is_finite() {
                         return Err(err(format!("'{word}': coordinate '{a}' is NaN or infinite")));
+                    }
+                    if word == "v" && v.abs() > MAX_COORDINATE {
+                        return Err(err(format!("'v': coordinate '{a}' is beyond ±{MAX_COORDINATE:e}")));
                     }
                 }
                 counts[["v", "vt", "vn"].iter().position(|w| *w == word).unwrap_or(0)] += 1;

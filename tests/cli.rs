@@ -35,6 +35,7 @@ fn malformed_obj_files_give_one_line_errors_with_exit_code_2() {
         ("word.obj", b"v 0 zero 0\n", ":1: 'v': 'zero' is not a number"),
         ("nan.obj", b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n", ":2: 'v': coordinate 'NaN' is NaN or infinite"),
         ("inf.obj", b"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", ":3: 'v': coordinate 'inf'"),
+        ("huge.obj", b"v 0 0 0\nv 1e20 0 0\nv 0 1 0\nf 1 2 3\n", ":2: 'v': coordinate '1e20' is beyond ±1e15"),
         ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", ":4: face: vertex index 4 out of range"),
         ("zero.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", ":4: face: vertex index 0 out of range"),
         ("negative.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n", ":4: face: vertex index -4 out of range"),
@@ -67,6 +68,24 @@ fn a_valid_obj_loads_with_groups_as_objects() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["triangles"], 3);
     assert_eq!(v["objects"], 2);
+}
+
+/// At the coordinate bound the ray tracer's and the visibility sampler's BVHs still build
+/// (at 1e20, refused above, the ray tracer's build panicked inside obvhs).
+#[test]
+fn an_obj_at_the_coordinate_bound_runs_the_ray_traced_and_sampled_experiments() {
+    let dir = temp("bound");
+    let path = dir.join("bound.obj");
+    std::fs::write(&path, "v 0 0 0\nv 1e15 0 0\nv 0 1e15 0\nv 0 0 -1e15\nf 1 2 3\nf 1 3 4\nf 2 3 4\n").unwrap();
+    let scene = path.to_str().unwrap();
+    let ao = dir.join("ao");
+    let ao_args = ["ao", "--scene", scene, "--path", "orbit", "--frames", "2", "--width", "32", "--height", "24"];
+    let out = vislab(&[&ao_args[..], &["--out", ao.to_str().unwrap()]].concat(), None);
+    assert!(out.status.success(), "ao: {}", stderr(&out));
+    let cells = dir.join("cells");
+    let vc = ["viewcells", "--scene", scene, "--samples", "500", "--eval-samples", "500", "--cells", "4"];
+    let out = vislab(&[&vc[..], &["--elementary", "8", "--out", cells.to_str().unwrap()]].concat(), None);
+    assert!(out.status.success(), "viewcells: {}", stderr(&out));
 }
 
 #[test]
