@@ -16,15 +16,17 @@ pub fn check_resolution(width: u32, height: u32, channels: Channels, copies: u64
         return Err(Error::new(format!("--width {width} --height {height}"), "width and height must be at most 16384"));
     }
     let bytes = Rasterizer::buffer_bytes(width, height, channels) * copies.max(1);
+    check_memory(format!("--width {width} --height {height}"), &format!("{copies} frame buffer(s)"), bytes, limit)
+}
+
+/// Refuses an input (named by `input`) whose buffers (`what`) would take `bytes`, more
+/// than `limit` (`--max-memory-mb`).
+pub fn check_memory(input: String, what: &str, bytes: u64, limit: u64) -> Result<()> {
     if bytes > limit {
-        return Err(Error::new(
-            format!("--width {width} --height {height}"),
-            format!(
-                "{copies} frame buffer(s) would take {} MiB, over the limit of {} MiB (raise it with --max-memory-mb)",
-                bytes >> 20,
-                limit >> 20
-            ),
-        ));
+        let (mib, limit) = (bytes >> 20, limit >> 20);
+        let problem =
+            format!("{what} would take {mib} MiB, over the limit of {limit} MiB (raise it with --max-memory-mb)");
+        return Err(Error::new(input, problem));
     }
     Ok(())
 }

@@ -135,17 +135,8 @@ pub fn validate(setup: &ViewCellSetup<'_>) -> Result<()> {
 /// samples are kept whole, one segment or more each) would take more than `limit` bytes.
 pub fn check_sample_memory(samples: u32, eval_samples: u32, limit: u64) -> Result<()> {
     let bytes = (samples as u64 + eval_samples as u64) * std::mem::size_of::<Segment>() as u64;
-    if bytes > limit {
-        return Err(Error::new(
-            format!("--samples {samples} --eval-samples {eval_samples}"),
-            format!(
-                "their visibility segments would take at least {} MiB, over the limit of {} MiB (raise it with --max-memory-mb)",
-                bytes >> 20,
-                limit >> 20
-            ),
-        ));
-    }
-    Ok(())
+    let input = format!("--samples {samples} --eval-samples {eval_samples}");
+    crate::render::check_memory(input, "their visibility segments alone", bytes, limit)
 }
 
 /// Cell counts along each method's curve: halvings of the target down to 1/32 of it.

@@ -232,7 +232,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         ),
         (
             vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--samples", "4000000000", "--out", &out],
-            "--samples 4000000000 --eval-samples 1000000: their visibility segments would take at least",
+            "--samples 4000000000 --eval-samples 1000000: their visibility segments alone would take",
         ),
         (
             vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--samples", "900", "--cells", "901", "--out", &out],
