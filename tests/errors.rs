@@ -6,6 +6,11 @@ mod common;
 use common::TempDir;
 use std::process::Command;
 
+/// A case's command line: a command on a tiny scene, the case's options, `--out`.
+fn on<'a>(command: &[&'a str], options: &[&'a str], out: &'a str) -> Vec<&'a str> {
+    [command, options, &["--out", out]].concat()
+}
+
 #[test]
 fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
     let dir = TempDir::new("errors");
@@ -30,6 +35,12 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
     let taken = taken.to_str().unwrap().to_string();
     let city = ["--scene", "city", "--scale", "tiny"];
     let cath = ["--scene", "cathedral", "--scale", "tiny"];
+    let ao = ["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit"];
+    let viewcells = ["viewcells", cath[0], cath[1], cath[2], cath[3]];
+    let subdivide = ["subdivide", cath[0], cath[1], cath[2], cath[3]];
+    let cull = ["cull", city[0], city[1], city[2], city[3], "--path", "street"];
+    let render = ["render", city[0], city[1], city[2], city[3], "--path", "street"];
+    let trace = ["trace", city[0], city[1], city[2], city[3], "--path", "street"];
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["scene-info", "--scene", "atlantis"], "--scene atlantis: unknown scene"),
         (vec!["scene-info", "--scene", "city", "--scale", "gigantic"], "--scale gigantic: unknown scale"),
@@ -42,32 +53,10 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
             vec!["render", city[0], city[1], city[2], city[3], "--path", &bad_path, "--out", &out],
             "bad.path:2: key takes six finite numbers",
         ),
+        (on(&render, &["--frame", "999"], &out), "--frame 999: path city/street has frames 0..48"),
+        (on(&render, &["--width", "0"], &out), "width and height must be at least 1"),
         (
-            vec!["render", city[0], city[1], city[2], city[3], "--path", "street", "--frame", "999", "--out", &out],
-            "--frame 999: path city/street has frames 0..48",
-        ),
-        (
-            vec!["render", city[0], city[1], city[2], city[3], "--path", "street", "--width", "0", "--out", &out],
-            "width and height must be at least 1",
-        ),
-        (
-            vec![
-                "render",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--width",
-                "16384",
-                "--height",
-                "16384",
-                "--max-memory-mb",
-                "64",
-                "--out",
-                &out,
-            ],
+            on(&render, &["--width", "16384", "--height", "16384", "--max-memory-mb", "64"], &out),
             "over the limit of 64 MiB",
         ),
         (
@@ -75,271 +64,61 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
             "not empty and was not written by vislab",
         ),
         (
-            vec![
-                "trace",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--script",
-                &script,
-                "--profile",
-                &bad_profile,
-                "--out",
-                &out,
-            ],
+            on(&trace, &["--script", &script, "--profile", &bad_profile], &out),
             "bad.toml:1: field 'cpu_draw_us': 'lots' is not a number",
         ),
+        (on(&trace, &["--script", &script, "--profile", &short_profile], &out), "field 'cpu_query_us' is missing"),
+        (on(&trace, &["--script", &bad_script], &out), "bad.script:1: cannot read 'teleport'"),
+        (on(&trace, &[], &out), "give exactly one of --script FILE and --algorithm NAME"),
+        (on(&cull, &["--batch", "0"], &out), "--batch 0: batch size must be at least 1"),
+        (on(&cull, &["--threshold", "-5"], &out), "unexpected argument '-5'"),
+        (on(&cull, &["--algorithms", "chc,magic"], &out), "--algorithms magic: unknown algorithm"),
+        (on(&cull, &["--chcpp-off", "ZZ"], &out), "--chcpp-off ZZ: unknown component"),
+        (on(&ao, &["--methods", "ssao,tssao"], &out), "--methods ssao: unknown method"),
+        (on(&ao, &["--blur", "fuzzy"], &out), "--blur fuzzy: unknown blur"),
+        (on(&ao, &["--samples", "0"], &out), "--samples 0: must be at least 1"),
+        (on(&ao, &["--c-rot", "2"], &out), "c_rot must be in [0, 1], got 2"),
+        (on(&ao, &["--radius=-1"], &out), "--radius -1: must be a positive number"),
+        (on(&ao, &["--guard-band", "0.9"], &out), "--guard-band 0.9: must be in [0, 0.5]"),
+        (on(&ao, &["--estimator", "vray"], &out), "--estimator vray: unknown estimator"),
+        (on(&ao, &["--timing", "guess"], &out), "--timing guess: expected measured or modeled"),
+        (on(&ao, &["--k2", "0"], &out), "k1 and k2 must be at least 1"),
+        (on(&ao, &["--raytrace-spp", "4000000000"], &out), "--raytrace-spp 4000000000: at most 65536 per pixel"),
         (
-            vec![
-                "trace",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--script",
-                &script,
-                "--profile",
-                &short_profile,
-                "--out",
-                &out,
-            ],
-            "field 'cpu_query_us' is missing",
-        ),
-        (
-            vec![
-                "trace",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--script",
-                &bad_script,
-                "--out",
-                &out,
-            ],
-            "bad.script:1: cannot read 'teleport'",
-        ),
-        (
-            vec!["trace", city[0], city[1], city[2], city[3], "--path", "street", "--out", &out],
-            "give exactly one of --script FILE and --algorithm NAME",
-        ),
-        (
-            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--batch", "0", "--out", &out],
-            "--batch 0: batch size must be at least 1",
-        ),
-        (
-            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--threshold", "-5", "--out", &out],
-            "unexpected argument '-5'",
-        ),
-        (
-            vec![
-                "cull",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--algorithms",
-                "chc,magic",
-                "--out",
-                &out,
-            ],
-            "--algorithms magic: unknown algorithm",
-        ),
-        (
-            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--chcpp-off", "ZZ", "--out", &out],
-            "--chcpp-off ZZ: unknown component",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--methods", "ssao,tssao", "--out", &out],
-            "--methods ssao: unknown method",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--blur", "fuzzy", "--out", &out],
-            "--blur fuzzy: unknown blur",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--samples", "0", "--out", &out],
-            "--samples 0: must be at least 1",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--c-rot", "2", "--out", &out],
-            "c_rot must be in [0, 1], got 2",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--radius=-1", "--out", &out],
-            "--radius -1: must be a positive number",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--guard-band", "0.9", "--out", &out],
-            "--guard-band 0.9: must be in [0, 0.5]",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--estimator", "vray", "--out", &out],
-            "--estimator vray: unknown estimator",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--timing", "guess", "--out", &out],
-            "--timing guess: expected measured or modeled",
-        ),
-        (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--k2", "0", "--out", &out],
-            "k1 and k2 must be at least 1",
-        ),
-        (
-            vec![
-                "ao",
-                cath[0],
-                cath[1],
-                cath[2],
-                cath[3],
-                "--path",
-                "orbit",
-                "--raytrace-spp",
-                "4000000000",
-                "--out",
-                &out,
-            ],
-            "--raytrace-spp 4000000000: at most 65536 per pixel",
-        ),
-        (
-            vec![
-                "ao",
-                cath[0],
-                cath[1],
-                cath[2],
-                cath[3],
-                "--path",
-                "orbit",
-                "--converged-samples",
-                "8193",
-                "--out",
-                &out,
-            ],
+            on(&ao, &["--converged-samples", "8193"], &out),
             "--converged-samples 8193: at most 8192 per pixel (the sample table's size)",
         ),
+        (on(&ao, &["--n-max", "10000"], &out), "k1 (32), k2 (8) and n_max (10000) must be at most 8192"),
         (
-            vec!["ao", cath[0], cath[1], cath[2], cath[3], "--path", "orbit", "--n-max", "10000", "--out", &out],
-            "k1 (32), k2 (8) and n_max (10000) must be at most 8192",
-        ),
-        (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--samples", "4000000000", "--out", &out],
+            on(&viewcells, &["--samples", "4000000000"], &out),
             "--samples 4000000000 --eval-samples 1000000: their visibility segments alone would take",
         ),
         (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--samples", "900", "--cells", "901", "--out", &out],
+            on(&viewcells, &["--samples", "900", "--cells", "901"], &out),
             "--elementary 5000: more view cells than construction samples (900)",
         ),
         (
-            vec![
-                "viewcells",
-                cath[0],
-                cath[1],
-                cath[2],
-                cath[3],
-                "--samples",
-                "9000",
-                "--cells",
-                "9001",
-                "--out",
-                &out,
-            ],
+            on(&viewcells, &["--samples", "9000", "--cells", "9001"], &out),
             "--cells 9001: more view cells than construction samples (9000)",
         ),
+        (on(&subdivide, &["--samples", "4000000000"], &out), "(raise it with --max-memory-mb)"),
+        (on(&cull, &["--studies", "--study-frames", "0"], &out), "--study-frames 0: frame count must be at least 1"),
+        (on(&viewcells, &["--samples", "0"], &out), "--samples 0: need at least one"),
+        (on(&viewcells, &["--rotate", "NaN"], &out), "--rotate NaN: the angle must be a finite number of degrees"),
+        (on(&viewcells, &["--cells", "0"], &out), "--cells 0: need at least one view cell"),
+        (on(&viewcells, &["--methods", "avs,voronoi"], &out), "--methods voronoi: unknown method"),
+        (on(&viewcells, &["--distribution", "sideways"], &out), "--distribution sideways: unknown distribution"),
+        (on(&subdivide, &["--memory-mb", "0"], &out), "--memory-mb 0: expected a size in (0, 65536] MiB"),
+        (on(&subdivide, &["--methods", "int,seq-x"], &out), "--methods seq-x: unknown method"),
+        (on(&subdivide, &["--n-min", "0"], &out), "--n-min 0 --n-max 900: expected 1 ≤ n_min ≤ n_max"),
+        (on(&subdivide, &["--samples", "0"], &out), "--samples/--eval-samples: must be at least 1"),
         (
-            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--samples", "4000000000", "--out", &out],
-            "(raise it with --max-memory-mb)",
-        ),
-        (
-            vec![
-                "cull",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--studies",
-                "--study-frames",
-                "0",
-                "--out",
-                &out,
-            ],
-            "--study-frames 0: frame count must be at least 1",
-        ),
-        (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--samples", "0", "--out", &out],
-            "--samples 0: need at least one",
-        ),
-        (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--rotate", "NaN", "--out", &out],
-            "--rotate NaN: the angle must be a finite number of degrees",
-        ),
-        (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--cells", "0", "--out", &out],
-            "--cells 0: need at least one view cell",
-        ),
-        (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--methods", "avs,voronoi", "--out", &out],
-            "--methods voronoi: unknown method",
-        ),
-        (
-            vec!["viewcells", cath[0], cath[1], cath[2], cath[3], "--distribution", "sideways", "--out", &out],
-            "--distribution sideways: unknown distribution",
-        ),
-        (
-            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--memory-mb", "0", "--out", &out],
-            "--memory-mb 0: expected a size in (0, 65536] MiB",
-        ),
-        (
-            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--methods", "int,seq-x", "--out", &out],
-            "--methods seq-x: unknown method",
-        ),
-        (
-            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--n-min", "0", "--out", &out],
-            "--n-min 0 --n-max 900: expected 1 ≤ n_min ≤ n_max",
-        ),
-        (
-            vec!["subdivide", cath[0], cath[1], cath[2], cath[3], "--samples", "0", "--out", &out],
-            "--samples/--eval-samples: must be at least 1",
-        ),
-        (
-            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--pvs", &office_cells, "--out", &out],
+            on(&cull, &["--pvs", &office_cells], &out),
             "office.cells: view cells of scene office (hash 00000000000000ff), not of city",
         ),
-        (
-            vec!["cull", city[0], city[1], city[2], city[3], "--path", "street", "--pvs", &bad_cells, "--out", &out],
-            "bad.cells:4: box takes a cell id and six finite numbers",
-        ),
-        (
-            vec!["render", city[0], city[1], city[2], city[3], "--path", "street", "--backend", "metal", "--out", &out],
-            "--backend metal: unknown backend (expected sim or wgpu)",
-        ),
-        (
-            vec![
-                "cull",
-                city[0],
-                city[1],
-                city[2],
-                city[3],
-                "--path",
-                "street",
-                "--studies",
-                "--backend",
-                "wgpu",
-                "--out",
-                &out,
-            ],
-            "--studies: the studies run on the simulated device",
-        ),
+        (on(&cull, &["--pvs", &bad_cells], &out), "bad.cells:4: box takes a cell id and six finite numbers"),
+        (on(&render, &["--backend", "metal"], &out), "--backend metal: unknown backend (expected sim or wgpu)"),
+        (on(&cull, &["--studies", "--backend", "wgpu"], &out), "--studies: the studies run on the simulated device"),
         (vec!["calibrate", "--backend", "sim", "--out", &out], "--backend sim: only wgpu can be calibrated"),
         (vec!["bench", "teapot"], "bench teapot: unknown benchmark"),
         (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),
