@@ -6,7 +6,6 @@ use crate::subdivide::{default_seq, Method, SubdivideSetup};
 use clap::Args;
 use vislab_culling::pvs::interleaved::IntParams;
 use vislab_culling::pvs::render_cost::RenderCostModel;
-use vislab_culling::pvs::sampling::Distribution;
 
 /// Options of `vislab subdivide`.
 #[derive(Args, Debug, Clone)]
@@ -62,12 +61,7 @@ pub struct SubdivideArgs {
 /// Parses the options, runs the experiment and writes its outputs.
 pub fn run(a: &SubdivideArgs, memory_limit: u64) -> Result<()> {
     crate::viewcells::check_sample_memory(a.samples, a.eval_samples, memory_limit)?;
-    let distribution = Distribution::parse(&a.distribution).ok_or_else(|| {
-        Error::new(
-            format!("--distribution {}", a.distribution),
-            "unknown distribution (expected point-direction, two-point, object-surface or mixture)",
-        )
-    })?;
+    let distribution = crate::viewcells::distribution(&a.distribution)?;
     if !(a.memory_mb.is_finite() && a.memory_mb > 0.0 && a.memory_mb <= 65536.0) {
         return Err(Error::new(format!("--memory-mb {}", a.memory_mb), "expected a size in (0, 65536] MiB"));
     }

@@ -131,6 +131,16 @@ pub fn validate(setup: &ViewCellSetup<'_>) -> Result<()> {
     Ok(())
 }
 
+/// The sampling distribution named by `--distribution`.
+pub fn distribution(name: &str) -> Result<Distribution> {
+    Distribution::parse(name).ok_or_else(|| {
+        Error::new(
+            format!("--distribution {name}"),
+            "unknown distribution (expected point-direction, two-point, object-surface or mixture)",
+        )
+    })
+}
+
 /// Refuses sample counts whose visibility segments alone (construction and evaluation
 /// samples are kept whole, one segment or more each) would take more than `limit` bytes.
 pub fn check_sample_memory(samples: u32, eval_samples: u32, limit: u64) -> Result<()> {

@@ -5,7 +5,6 @@ use crate::error::{Error, Result};
 use crate::viewcells::{cut_image, write_outputs, ViewCellSetup};
 use clap::Args;
 use vislab_culling::pvs::render_cost::RenderCostModel;
-use vislab_culling::pvs::sampling::Distribution;
 
 /// Options of `vislab viewcells`.
 #[derive(Args, Debug, Clone)]
@@ -59,12 +58,7 @@ pub struct ViewcellsArgs {
 /// Parses the options, runs the experiment and writes its outputs.
 pub fn run(a: &ViewcellsArgs, memory_limit: u64) -> Result<()> {
     crate::viewcells::check_sample_memory(a.samples, a.eval_samples, memory_limit)?;
-    let distribution = Distribution::parse(&a.distribution).ok_or_else(|| {
-        Error::new(
-            format!("--distribution {}", a.distribution),
-            "unknown distribution (expected point-direction, two-point, object-surface or mixture)",
-        )
-    })?;
+    let distribution = crate::viewcells::distribution(&a.distribution)?;
     let profile = crate::profiles::load(&a.profile)?;
     let s = a.scene.load()?;
     let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
