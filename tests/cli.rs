@@ -14,6 +14,11 @@ fn vislab(args: &[&str], threads: Option<&str>) -> Output {
     c.output().expect("vislab runs")
 }
 
+/// The words of `line`, then `paths` (which may hold spaces).
+fn words<'a>(line: &'a str, paths: &[&'a str]) -> Vec<&'a str> {
+    line.split_whitespace().chain(paths.iter().copied()).collect()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -150,24 +155,10 @@ fn cull_summary_is_identical_across_thread_counts_and_has_the_documented_keys() 
     for threads in ["1", "2"] {
         let dir = temp(&format!("cull{threads}"));
         let out = vislab(
-            &[
-                "cull",
-                "--scene",
-                "cathedral",
-                "--scale",
-                "tiny",
-                "--path",
-                "orbit",
-                "--frames",
-                "20",
-                "--width",
-                "160",
-                "--height",
-                "120",
-                "--out",
-                dir.to_str().unwrap(),
-                "--force",
-            ],
+            &words(
+                "cull --scene cathedral --scale tiny --path orbit --frames 20 --width 160 --height 120 --out",
+                &[dir.to_str().unwrap(), "--force"],
+            ),
             Some(threads),
         );
         assert!(out.status.success(), "{}", stderr(&out));
@@ -203,35 +194,11 @@ fn ao_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
     let mut outputs = vec![];
     for threads in ["1", "2"] {
         let dir = temp(&format!("ao{threads}"));
-        let out = vislab(
-            &[
-                "ao",
-                "--scene",
-                "cathedral",
-                "--scale",
-                "tiny",
-                "--path",
-                "orbit",
-                "--frames",
-                "9",
-                "--width",
-                "80",
-                "--height",
-                "60",
-                "--reference-every",
-                "4",
-                "--raytrace-spp",
-                "32",
-                "--converged-samples",
-                "128",
-                "--timing",
-                "modeled",
-                "--out",
-                dir.to_str().unwrap(),
-                "--force",
-            ],
-            Some(threads),
+        let line = concat!(
+            "ao --scene cathedral --scale tiny --path orbit --frames 9 --width 80 --height 60 ",
+            "--reference-every 4 --raytrace-spp 32 --converged-samples 128 --timing modeled --out"
         );
+        let out = vislab(&words(line, &[dir.to_str().unwrap(), "--force"]), Some(threads));
         assert!(out.status.success(), "{}", stderr(&out));
         for f in
             ["frames.csv", "sweep.csv", "side_by_side_0004.png", "tssao_age_0004.png", "speed_accuracy_raytraced.svg"]
@@ -371,29 +338,11 @@ fn explain_writes_the_teaching_views_with_captions() {
 fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread_count() {
     let run = |threads: &str| {
         let dir = temp(&format!("subdivide-{threads}"));
-        let out = vislab(
-            &[
-                "subdivide",
-                "--scene",
-                "office",
-                "--scale",
-                "tiny",
-                "--samples",
-                "20000",
-                "--eval-samples",
-                "40000",
-                "--memory-mb",
-                "0.25",
-                "--methods",
-                "int,seq-200,seq-1k",
-                "--checkpoints",
-                "5",
-                "--out",
-                dir.to_str().unwrap(),
-                "--force",
-            ],
-            Some(threads),
+        let line = concat!(
+            "subdivide --scene office --scale tiny --samples 20000 --eval-samples 40000 ",
+            "--memory-mb 0.25 --methods int,seq-200,seq-1k --checkpoints 5 --out"
         );
+        let out = vislab(&words(line, &[dir.to_str().unwrap(), "--force"]), Some(threads));
         assert!(out.status.success(), "{}", stderr(&out));
         let mut v: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
