@@ -244,7 +244,12 @@ fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     assert!(cost("avm") < cost("kd-casm") && cost("avm") < cost("kd-lasm"), "{v}");
     // The cells drive PVS rendering in the culling experiment.
     let cull_dir = temp("viewcells-cull");
-    cull_office_with_pvs(&dir.join("viewcells.txt"), "6", &cull_dir);
+    let o = cull_office_with_pvs(
+        &dir.join("viewcells.txt"),
+        &["--frames", "6", "--width", "96", "--height", "72"],
+        &cull_dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
     let s: serde_json::Value = serde_json::from_slice(&std::fs::read(cull_dir.join("summary.json")).unwrap()).unwrap();
     let (pvs, vfc) = (&s["algorithms"]["pvs"], &s["algorithms"]["vfc"]);
     assert!(pvs["triangles_per_frame"].as_f64().unwrap() <= vfc["triangles_per_frame"].as_f64().unwrap(), "{s}");
@@ -378,7 +383,9 @@ fn subdivide_writes_the_documented_summary_within_the_budget_whatever_the_thread
     }
     assert_eq!(one["methods"]["seq-1k"]["objects"], 1000);
     // INT's cells drive PVS rendering in the culling experiment.
-    cull_office_with_pvs(&dir.join("viewcells_int.txt"), "4", &temp("subdivide-cull"));
+    let (cells, o) = (dir.join("viewcells_int.txt"), temp("subdivide-cull"));
+    let o = cull_office_with_pvs(&cells, &["--frames", "4", "--width", "96", "--height", "72"], &o);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 /// Runs VFC and the view cell file's algorithms on the tiny office's orbit into `out`.
@@ -393,33 +400,12 @@ fn viewcells_tiny_office(dir: &std::path::Path, sizes: [&str; 4], extra: &[&str]
     vislab(&args, None)
 }
 
-fn cull_office_with_pvs(cells: &std::path::Path, frames: &str, out: &std::path::Path) {
-    let o = vislab(
-        &[
-            "cull",
-            "--scene",
-            "office",
-            "--scale",
-            "tiny",
-            "--path",
-            "orbit",
-            "--frames",
-            frames,
-            "--width",
-            "96",
-            "--height",
-            "72",
-            "--algorithms",
-            "vfc",
-            "--pvs",
-            cells.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--force",
-        ],
-        None,
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+/// `vislab cull` of VFC with the view cell file `cells` on the tiny office's orbit, with
+/// `options` (frames, rotation), into `out`.
+fn cull_office_with_pvs(cells: &std::path::Path, options: &[&str], out: &std::path::Path) -> Output {
+    let line = "cull --scene office --scale tiny --path orbit --algorithms vfc --pvs";
+    let paths = [cells.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"];
+    vislab(&[&words(line, &paths)[..], options].concat(), None)
 }
 
 #[test]
@@ -440,34 +426,8 @@ fn geometry_aligned_planes_on_the_rotated_office_write_cut_cells_that_cull_loads
     assert!(std::fs::read_to_string(&cells).unwrap().contains("\ncut "), "oblique cuts in the file");
     // The file belongs to the rotated office: cull loads it only with the same rotation.
     let cull = |rotate: &str| {
-        let o = temp("geometry-cull");
-        vislab(
-            &[
-                "cull",
-                "--scene",
-                "office",
-                "--scale",
-                "tiny",
-                "--rotate",
-                rotate,
-                "--path",
-                "orbit",
-                "--frames",
-                "3",
-                "--width",
-                "64",
-                "--height",
-                "48",
-                "--algorithms",
-                "vfc",
-                "--pvs",
-                cells.to_str().unwrap(),
-                "--out",
-                o.to_str().unwrap(),
-                "--force",
-            ],
-            None,
-        )
+        let options = ["--rotate", rotate, "--frames", "3", "--width", "64", "--height", "48"];
+        cull_office_with_pvs(&cells, &options, &temp("geometry-cull"))
     };
     let same = cull("30");
     assert!(same.status.success(), "{}", stderr(&same));
