@@ -619,6 +619,14 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             }
             let name = name
                 .unwrap_or_else(|| out.file_stem().map_or("calibrated".into(), |s| s.to_string_lossy().into_owned()));
+            // Checked first: the measurement takes a while, and its result goes to this file.
+            let folder = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+            if !folder.is_dir() {
+                return Err(Error::new(
+                    format!("--out {}", out.display()),
+                    format!("folder {} does not exist", folder.display()),
+                ));
+            }
             let c = crate::calibrate::calibrate(adapter.as_deref())?;
             let text = crate::calibrate::profile_text(&c, &name);
             std::fs::write(&out, &text).map_err(|e| Error::io(&out, e))?;

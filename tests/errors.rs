@@ -32,6 +32,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
     std::fs::create_dir_all(&taken).unwrap();
     std::fs::write(taken.join("mine.txt"), "keep").unwrap();
     let out = dir.join("out").to_str().unwrap().to_string();
+    let missing_folder = dir.join("missing").join("p.toml").to_str().unwrap().to_string();
     let taken = taken.to_str().unwrap().to_string();
     let city = ["--scene", "city", "--scale", "tiny"];
     let cath = ["--scene", "cathedral", "--scale", "tiny"];
@@ -120,6 +121,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (on(&render, &["--backend", "metal"], &out), "--backend metal: unknown backend (expected sim or wgpu)"),
         (on(&cull, &["--studies", "--backend", "wgpu"], &out), "--studies: the studies run on the simulated device"),
         (vec!["calibrate", "--backend", "sim", "--out", &out], "--backend sim: only wgpu can be calibrated"),
+        (vec!["calibrate", "--backend", "wgpu", "--out", &missing_folder], "missing/p.toml: folder"),
         (vec!["bench", "teapot"], "bench teapot: unknown benchmark"),
         (vec!["bench", "raster", "--threads", "0"], "--threads 0: thread count must be at least 1"),
         (vec!["bench", "device", "--threads", "0"], "--threads 0: thread count must be at least 1"),
