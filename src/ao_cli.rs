@@ -127,6 +127,7 @@ impl TssaoArgs {
 
 /// Parses the options, runs the experiment and writes its outputs.
 pub fn run(a: &AoArgs, memory_limit: u64) -> Result<()> {
+    crate::experiment::named_once("--methods", &a.methods)?;
     let methods = a.methods.iter().map(|m| Method::parse(m)).collect::<Result<Vec<_>>>()?;
     let blur = Blur::parse(&a.blur)
         .ok_or_else(|| Error::new(format!("--blur {}", a.blur), "unknown blur (expected none, weak or strong)"))?;

@@ -568,6 +568,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             if algorithms.is_empty() {
                 return Err(Error::new("--algorithms", "name at least one algorithm"));
             }
+            crate::experiment::named_once("--algorithms", &algorithms)?;
             // Every algorithm has its own device, plus the ground-truth render.
             let copies = algorithms.len() as u64 + 1 + 2 * pvs.is_some() as u64;
             crate::render::check_resolution(

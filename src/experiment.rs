@@ -79,6 +79,15 @@ impl OutDir {
     }
 }
 
+/// Refuses a list option (`--algorithms`, `--methods`) that names an entry twice: it would
+/// run twice and its results would overwrite each other's.
+pub fn named_once(option: &str, names: &[String]) -> Result<()> {
+    match names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)) {
+        Some((_, n)) => Err(Error::new(format!("{option} {}", names.join(",")), format!("{n} is named twice"))),
+        None => Ok(()),
+    }
+}
+
 /// A CSV table as text; fields with commas or quotes are quoted.
 pub fn csv(header: &[&str], rows: &[Vec<String>]) -> String {
     let field = |f: &str| {

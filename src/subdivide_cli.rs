@@ -61,6 +61,7 @@ pub struct SubdivideArgs {
 /// Parses the options, runs the experiment and writes its outputs.
 pub fn run(a: &SubdivideArgs, memory_limit: u64) -> Result<()> {
     crate::viewcells::check_sample_memory(a.samples, a.eval_samples, memory_limit)?;
+    crate::experiment::named_once("--methods", &a.methods)?;
     let distribution = crate::viewcells::distribution(&a.distribution)?;
     if !(a.memory_mb.is_finite() && a.memory_mb > 0.0 && a.memory_mb <= 65536.0) {
         return Err(Error::new(format!("--memory-mb {}", a.memory_mb), "expected a size in (0, 65536] MiB"));

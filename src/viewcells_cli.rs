@@ -58,6 +58,7 @@ pub struct ViewcellsArgs {
 /// Parses the options, runs the experiment and writes its outputs.
 pub fn run(a: &ViewcellsArgs, memory_limit: u64) -> Result<()> {
     crate::viewcells::check_sample_memory(a.samples, a.eval_samples, memory_limit)?;
+    crate::experiment::named_once("--methods", &a.methods)?;
     let distribution = crate::viewcells::distribution(&a.distribution)?;
     let profile = crate::profiles::load(&a.profile)?;
     let s = a.scene.load()?;
