@@ -492,7 +492,7 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
             let cam = crate::render::camera_at(&s.path(&path)?, frame)?;
             let (stats, timeline, results) = match (&script, &algorithm) {
                 (Some(script), None) => {
-                    let text = std::fs::read_to_string(script).map_err(|e| Error::io(script, e))?;
+                    let text = crate::input::read_text(script)?;
                     let steps = crate::trace::parse(&text, &script.display().to_string(), &s.scene)?;
                     let mut d = SimDevice::new(&s.scene, profile.clone(), width, height, channels);
                     d.record_timeline(true);

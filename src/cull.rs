@@ -92,7 +92,7 @@ pub fn load_pvs(
     path: &std::path::Path,
     scene: &LoadedScene,
 ) -> Result<std::sync::Arc<vislab_culling::pvs::file::PvsCells>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::input::read_text(path)?;
     let cells = vislab_culling::pvs::file::PvsCells::parse(&text)
         .map_err(|(line, m)| Error::new(format!("{}:{line}", path.display()), m))?;
     let hash = scene.scene.geometry_hash();

@@ -37,6 +37,7 @@ pub mod explain_viewcells;
 pub mod fidelity;
 pub mod gantt;
 pub mod golden;
+pub mod input;
 pub mod obj;
 pub mod profiles;
 pub mod render;

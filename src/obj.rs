@@ -23,7 +23,7 @@ pub const MAX_COORDINATE: f32 = 1e15;
 /// Loads an OBJ file as a scene.
 pub fn load(path: &Path) -> Result<Scene> {
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read(path)?;
     validate(&bytes, &name)?;
     let (models, materials) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS)
         .map_err(|e| Error::new(&name, format!("OBJ parse error: {e}")))?;

@@ -28,6 +28,9 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
     let office_cells =
         write("office.cells", b"scene office\nhash 00000000000000ff\ncells 1\nbox 0 0 0 0 1 1 1\npvs 0 1 2\n");
     let bad_cells = write("bad.cells", b"scene city\nhash 00ff\ncells 1\nbox 0 0 0 0 1 1\n");
+    let folder_obj = dir.join("folder.obj");
+    std::fs::create_dir_all(&folder_obj).unwrap();
+    let folder_obj = folder_obj.to_str().unwrap().to_string();
     let taken = dir.join("taken");
     std::fs::create_dir_all(&taken).unwrap();
     std::fs::write(taken.join("mine.txt"), "keep").unwrap();
@@ -46,6 +49,9 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (vec!["scene-info", "--scene", "atlantis"], "--scene atlantis: unknown scene"),
         (vec!["scene-info", "--scene", "city", "--scale", "gigantic"], "--scale gigantic: unknown scale"),
         (vec!["scene-info", "--scene", &bad_obj], "bad.obj:3: face: vertex index 9 out of range"),
+        (vec!["scene-info", "--scene", &folder_obj], "folder.obj: not a regular file"),
+        (on(&trace, &["--script", "/dev/zero"], &out), "/dev/zero: not a regular file"),
+        (on(&cull, &["--pvs", "/dev/zero"], &out), "/dev/zero: not a regular file"),
         (
             vec!["render", city[0], city[1], city[2], city[3], "--path", "moon", "--out", &out],
             "--path moon: unknown path",
