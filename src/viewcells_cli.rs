@@ -17,10 +17,10 @@ pub struct ViewcellsArgs {
     /// Evaluation samples, separate from the construction samples.
     #[arg(long, default_value_t = 1_000_000)]
     pub eval_samples: u32,
-    /// View cells of every method.
+    /// View cells of every method (at most --samples).
     #[arg(long, default_value_t = 1000)]
     pub cells: usize,
-    /// Elementary cells AV-S makes for AV-M to merge from.
+    /// Elementary cells AV-S makes for AV-M to merge from (at most --samples).
     #[arg(long, default_value_t = 5000)]
     pub elementary: usize,
     /// Comma-separated: avs, avm, kd-casm, kd-lasm, kd-vt, bsp.
