@@ -75,27 +75,30 @@ pub fn compare(dir: &Path, diff_dir: &Path, scene: &str, path: &str, frame: u32)
     let name = view_name(path, frame);
     let gold = dir.join(&name);
     let (f, colour) = render_view(scene, path, frame)?;
+    let n = (WIDTH * HEIGHT) as usize;
+    let sized = |file: &str, (w, h): (u32, u32)| {
+        if (w, h) == (WIDTH, HEIGHT) {
+            Ok(())
+        } else {
+            Err(Error::new(gold.join(file).display().to_string(), format!("{w}x{h}, expected {WIDTH}x{HEIGHT}")))
+        }
+    };
     let (w, h, channels) = images::read_exr(&gold.join("depth.exr"))
         .map_err(|e| Error::new(gold.join("depth.exr").display().to_string(), e))?;
-    if (w, h) != (WIDTH, HEIGHT) {
-        return Err(Error::new(
-            gold.display().to_string(),
-            format!("golden depth is {w}x{h}, expected {WIDTH}x{HEIGHT}"),
-        ));
-    }
+    sized("depth.exr", (w, h))?;
     let z = channels
         .into_iter()
-        .find(|c| c.0 == "Z")
+        .find(|c| c.0 == "Z" && c.1.len() == n)
         .map(|c| c.1)
-        .ok_or_else(|| Error::new(gold.display().to_string(), "no Z channel"))?;
+        .ok_or_else(|| Error::new(gold.join("depth.exr").display().to_string(), "no full Z channel"))?;
     let read_png = |file: &str| -> Result<Vec<[u8; 3]>> {
         let p = gold.join(file);
         let img = image::open(&p).map_err(|e| Error::new(p.display().to_string(), e.to_string()))?.to_rgb8();
+        sized(file, img.dimensions())?;
         Ok(img.pixels().map(|p| p.0).collect())
     };
     let (gold_colour, gold_ids) = (read_png("color.png")?, read_png("ids.png")?);
     let ids = images::id_colours(&f.ids);
-    let n = (WIDTH * HEIGHT) as usize;
     let depth_bad: Vec<bool> = (0..n).map(|i| (f.depth[i] - z[i]).abs() > DEPTH_TOLERANCE).collect();
     let colour_bad: Vec<bool> =
         (0..n).map(|i| (0..3).any(|c| colour[i][c].abs_diff(gold_colour[i][c]) > COLOUR_TOLERANCE)).collect();

@@ -27,3 +27,19 @@ fn a_wrong_golden_image_fails_and_leaves_a_diff() {
     assert!(!c.passes(), "{c:?}");
     assert!(tmp.join("diff").join("diff_city_street_10_depth.png").exists());
 }
+
+#[test]
+fn golden_files_of_another_size_are_an_error_naming_the_file() {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-size");
+    let _ = std::fs::remove_dir_all(&tmp);
+    golden::bless(&tmp, "city", "city/street", 10).unwrap();
+    let view = tmp.join(golden::view_name("city/street", 10));
+    for file in ["color.png", "ids.png"] {
+        let blessed = std::fs::read(view.join(file)).unwrap();
+        vislab_raster::images::write_png(&view.join(file), 32, 24, &[[0, 0, 0]; 32 * 24]).unwrap();
+        let e = golden::compare(&tmp, &tmp.join("diff"), "city", "city/street", 10).unwrap_err().to_string();
+        assert!(e.contains(file) && e.contains("32x24, expected 320x240"), "{e}");
+        std::fs::write(view.join(file), blessed).unwrap();
+    }
+    assert!(golden::compare(&tmp, &tmp.join("diff"), "city", "city/street", 10).unwrap().passes());
+}
