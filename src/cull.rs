@@ -105,6 +105,16 @@ pub fn load_pvs(
             ),
         ));
     }
+    // The hash matches, so an object the scene lacks means the file was edited.
+    let objects = scene.scene.objects.len() as u32;
+    if let Some((cell, &o)) =
+        cells.pvs.iter().enumerate().find_map(|(c, p)| p.iter().find(|&&o| o >= objects).map(|o| (c, o)))
+    {
+        return Err(Error::new(
+            path.display().to_string(),
+            format!("cell {cell}'s PVS names object {o}, but the scene has objects 0..{objects}"),
+        ));
+    }
     Ok(std::sync::Arc::new(cells))
 }
 

@@ -257,6 +257,13 @@ fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     // CHC++ restricted to the PVS draws a subset of what PVS rendering draws.
     let restricted = &s["algorithms"]["chcpp-pvs"];
     assert!(restricted["triangles_per_frame"].as_f64().unwrap() <= pvs["triangles_per_frame"].as_f64().unwrap(), "{s}");
+    // The same file with an object the scene lacks added to a PVS: refused, naming it.
+    let text = std::fs::read_to_string(dir.join("viewcells.txt")).unwrap();
+    let edited = dir.join("edited.txt");
+    std::fs::write(&edited, text.replacen("\npvs 0 ", "\npvs 0 999999 ", 1)).unwrap();
+    let o = cull_office_with_pvs(&edited, &["--frames", "1"], &temp("viewcells-edited"));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cell 0's PVS names object 999999"), "{}", stderr(&o));
 }
 
 #[test]
