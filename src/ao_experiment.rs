@@ -290,7 +290,19 @@ fn run_method(
         Some(low) => (resolution::upsample(&ao, low, g, sigma), taps + 4 * g.len() as u64),
         None => (ao, taps),
     };
-    (ao, taps, start.elapsed().as_secs_f64() * 1e3, t)
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    // The pictures show TSSAO's maps at the displayed resolution.
+    let t = match (&low, t) {
+        (Some(low), Some(f)) => Some(TssaoFrame {
+            ao: ao.clone(),
+            convergence: resolution::nearest(&f.convergence, low, g),
+            age: resolution::nearest(&f.age, low, g),
+            invalidation: resolution::nearest(&f.invalidation, low, g),
+            taps: f.taps,
+        }),
+        (_, t) => t,
+    };
+    (ao, taps, ms, t)
 }
 
 /// Frames whose pictures are kept: about a half and three quarters into the walk,

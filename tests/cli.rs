@@ -224,6 +224,22 @@ fn ao_summary_is_identical_across_thread_counts_and_has_the_documented_keys() {
     }
 }
 
+/// Half-resolution TSSAO (thesis 5.3) at an odd size through a picture frame: its maps are
+/// written at the displayed size (they were cropped at half size and panicked).
+#[test]
+fn half_resolution_tssao_writes_its_maps_at_the_displayed_size() {
+    let dir = temp("ao-half");
+    let line = "ao --scene cathedral --scale tiny --path orbit --frames 9 --methods tssao --half-resolution \
+                --width 33 --height 25 --out";
+    let out = vislab(&words(line, &[dir.to_str().unwrap()]), None);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for map in ["tssao_age_0004.png", "tssao_convergence_0004.png", "ao_0004_tssao.png"] {
+        let png = std::fs::read(dir.join(map)).unwrap();
+        let size = |at: usize| u32::from_be_bytes(png[at..at + 4].try_into().unwrap());
+        assert_eq!((size(16), size(20)), (33, 25), "{map}");
+    }
+}
+
 #[test]
 fn viewcells_writes_the_documented_summary_and_avm_beats_the_kd_baselines() {
     let dir = temp("viewcells");

@@ -64,3 +64,10 @@ pub fn upsample(ao: &[f32], low: &GBuffer, full: &GBuffer, sigma: f32) -> Vec<f3
     });
     out
 }
+
+/// Per-pixel data of `low = half(full)` at full resolution, each pixel taking its 2×2
+/// block's (for maps that do not interpolate, such as TSSAO's ages and invalidations).
+pub fn nearest<T: Copy>(v: &[T], low: &GBuffer, full: &GBuffer) -> Vec<T> {
+    let lw = low.width as usize;
+    (0..full.len()).map(|i| v[(i / full.width as usize / 2) * lw + i % full.width as usize / 2]).collect()
+}
