@@ -292,7 +292,7 @@ pub struct SceneArgs {
     pub allow_large: bool,
     /// Rotate the scene by this many degrees about the vertical axis through its centre
     /// (the office by 30° is the geometry-aligned planes study of fig. 3.11 right).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub rotate: f32,
 }
 

@@ -49,7 +49,7 @@ pub struct ViewcellsArgs {
     #[arg(long)]
     pub geometry_study: bool,
     /// Height of the horizontal cut picture above the view space's floor.
-    #[arg(long, default_value_t = 1.7)]
+    #[arg(long, default_value_t = 1.7, allow_negative_numbers = true)]
     pub cut_height: f32,
     #[command(flatten)]
     pub output: OutArgs,

@@ -94,6 +94,16 @@ fn an_obj_at_the_coordinate_bound_runs_the_ray_traced_and_sampled_experiments() 
 }
 
 #[test]
+fn negative_rotations_parse_as_numbers() {
+    let out = vislab(&["scene-info", "--scene", "office", "--scale", "tiny", "--rotate", "-30"], None);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let unrotated = vislab(&["scene-info", "--scene", "office", "--scale", "tiny"], None);
+    let u: serde_json::Value = serde_json::from_slice(&unrotated.stdout).unwrap();
+    assert_ne!(v["hash"], u["hash"], "the rotation was applied");
+}
+
+#[test]
 fn bad_arguments_exit_with_code_2() {
     for args in [
         &["scene-info", "--scene", "atlantis"][..],
