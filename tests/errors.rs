@@ -77,6 +77,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (on(&trace, &["--script", &script, "--profile", &short_profile], &out), "field 'cpu_query_us' is missing"),
         (on(&trace, &["--script", &bad_script], &out), "bad.script:1: cannot read 'teleport'"),
         (on(&trace, &[], &out), "give exactly one of --script FILE and --algorithm NAME"),
+        (on(&trace, &["--algorithm", "magic"], &out), "--algorithm magic: unknown algorithm"),
         (on(&cull, &["--batch", "0"], &out), "--batch 0: batch size must be at least 1"),
         (on(&cull, &["--threshold", "-5"], &out), "unexpected argument '-5'"),
         (on(&cull, &["--algorithms", "chc,magic"], &out), "--algorithms magic: unknown algorithm"),
