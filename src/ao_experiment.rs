@@ -263,11 +263,11 @@ pub fn world_triangles(s: &LoadedScene, frame: u32) -> Vec<[Vec3; 3]> {
 
 /// Runs a method on `g` (at half resolution if asked), timing only the AO passes (not
 /// the copy of the G-buffer TSSAO keeps as history); returns the AO of `g`, the buffer
-/// reads, the wall-clock ms and TSSAO's frame.
+/// reads, the wall-clock ms and, for a `picture` frame, TSSAO's frame at the size of `g`.
 fn run_method(
     runner: &mut Runner,
     g: &GBuffer,
-    half: bool,
+    (half, picture): (bool, bool),
     samples: &Samples,
     sigma: f32,
 ) -> (Vec<f32>, u64, f64, Option<TssaoFrame>) {
@@ -292,16 +292,16 @@ fn run_method(
     };
     let ms = start.elapsed().as_secs_f64() * 1e3;
     // The pictures show TSSAO's maps at the displayed resolution.
-    let t = match (&low, t) {
-        (Some(low), Some(f)) => Some(TssaoFrame {
+    let t = t.filter(|_| picture).map(|f| match &low {
+        Some(low) => TssaoFrame {
             ao: ao.clone(),
             convergence: resolution::nearest(&f.convergence, low, g),
             age: resolution::nearest(&f.age, low, g),
             invalidation: resolution::nearest(&f.invalidation, low, g),
             taps: f.taps,
-        }),
-        (_, t) => t,
-    };
+        },
+        None => f,
+    });
     (ao, taps, ms, t)
 }
 
@@ -371,7 +371,9 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
         };
         let mut images = Vec::with_capacity(runners.len());
         for (i, runner) in runners.iter_mut().enumerate() {
-            let (ao, taps, wall, tframe) = run_method(runner, &fb.outer, setup.half_resolution, &samples, sigma);
+            let picture = keep.contains(&frame);
+            let (ao, taps, wall, tframe) =
+                run_method(runner, &fb.outer, (setup.half_resolution, picture), &samples, sigma);
             let ao = band.crop(&ao);
             let ms = match setup.timing {
                 Timing::Measured => wall,
@@ -390,7 +392,7 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
                 row.ssim_vs_converged = Some(metrics::ssim(&ao, conv, setup.width, setup.height));
                 ghosting[i].add(&ao, conv, &age, &fb.inner);
             }
-            if keep.contains(&frame) {
+            if picture {
                 pictures.ao.push((frame, setup.methods[i].name().to_string(), ao.clone()));
                 if let Some(t) = tframe {
                     let crop = |v: &[f32]| band.crop(v);
@@ -508,7 +510,7 @@ fn sweep_frame(
         if refs.is_none() && matches!(a.runner, Runner::Ssao(_)) {
             continue;
         }
-        let (ao, taps, wall, _) = run_method(&mut a.runner, &fb.outer, false, samples, 1.0);
+        let (ao, taps, wall, _) = run_method(&mut a.runner, &fb.outer, (false, false), samples, 1.0);
         if let Some((traced, conv)) = refs {
             a.ms.push(match setup.timing {
                 Timing::Measured => wall,
