@@ -1,7 +1,7 @@
 //! Fresh renders match the golden images in golden/ (rewritten only by
 //! `vislab golden --bless`), and the comparison does catch a wrong image.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use vislab::golden;
 
 #[test]
@@ -14,10 +14,16 @@ fn renders_match_the_golden_images() {
     }
 }
 
+/// An empty folder `name` under the test target's scratch space.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 #[test]
 fn a_wrong_golden_image_fails_and_leaves_a_diff() {
-    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-wrong");
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = scratch("golden-wrong");
     // Bless the street view, then put another frame's files under its name.
     golden::bless(&tmp, "city", "city/street", 30).unwrap();
     let from = tmp.join(golden::view_name("city/street", 30));
@@ -30,8 +36,7 @@ fn a_wrong_golden_image_fails_and_leaves_a_diff() {
 
 #[test]
 fn golden_files_of_another_size_are_an_error_naming_the_file() {
-    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-size");
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = scratch("golden-size");
     golden::bless(&tmp, "city", "city/street", 10).unwrap();
     let view = tmp.join(golden::view_name("city/street", 10));
     for file in ["color.png", "ids.png"] {
