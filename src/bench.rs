@@ -42,13 +42,12 @@ pub fn thread_pool(n: usize) -> crate::Result<rayon::ThreadPool> {
 pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value> {
     let pools = threads.iter().map(|&n| Ok((n, thread_pool(n)?))).collect::<crate::Result<Vec<_>>>()?;
     // Only for the city frame: generating the city takes longer than the other workloads.
-    let city = match "city_frame".contains(only) {
-        true => {
-            let city = scenes::load("city", Scale::Default, 1)?;
-            let camera = city.path("city/street")?.camera(0);
-            Some((city, camera))
-        }
-        false => None,
+    let city = if "city_frame".contains(only) {
+        let city = scenes::load("city", Scale::Default, 1)?;
+        let camera = city.path("city/street")?.camera(0);
+        Some((city, camera))
+    } else {
+        None
     };
     let mut workloads = vec![];
     for (n, pool) in pools {
