@@ -1,13 +1,33 @@
 //! Outputs of the AO experiment: `summary.json` with the documented keys, `frames.csv`,
 //! `sweep.csv`, the pictures (side by side, invalidation ages, convergence) and charts.
 
-use crate::ao_experiment::{median, AoResults, AoRow, AoSetup};
-use crate::charts::{self, Chart, Series};
+use crate::ao_experiment::{median, AoResults, AoRow, AoSetup, SweepPoint};
+use crate::charts::{self, Chart, Group, Series};
 use crate::error::{Error, Result};
 use crate::experiment::OutDir;
 use serde_json::{json, Map, Value};
-use vislab_ao::{Invalidation, TssaoFrame};
+use vislab_ao::{Blur, Invalidation, TssaoFrame};
 use vislab_raster::images::write_png;
+
+/// The speed-accuracy sweep as chart groups, one per swept parameter (SSAO's samples at
+/// each blur, TSSAO's n_max), each point named by its value; `pick` 0 takes the error
+/// against the ray-traced reference, 1 against the converged estimator.
+fn sweep_groups(sweep: &[SweepPoint], estimator: &str, pick: usize) -> Vec<Group> {
+    let mut groups: Vec<Group> = vec![];
+    for p in sweep {
+        let (group, member) = match p.n_max {
+            Some(n) => ("tssao: n_max".to_string(), n),
+            None if p.blur == Blur::None => (format!("ssao-{estimator}, no blur: samples"), p.samples),
+            None => (format!("ssao-{estimator}, {} blur: samples", p.blur.name()), p.samples),
+        };
+        let point = (member.to_string(), p.ms, [p.rmse_vs_raytraced, p.rmse_vs_converged][pick]);
+        match groups.iter_mut().find(|g| g.label == group) {
+            Some(g) => g.points.push(point),
+            None => groups.push(Group { label: group, points: vec![point], joined: true }),
+        }
+    }
+    groups
+}
 
 /// Error above the steady state that still counts as a ghost (ghost_frames).
 pub const GHOST_MARGIN: f64 = 0.02;
@@ -242,21 +262,17 @@ fn write_charts(out: &OutDir, setup: &AoSetup<'_>, res: &AoResults) -> Result<()
             series: ghost,
         },
     )?;
+    let estimator = setup.tssao.estimator.name();
     for (name, pick, what) in
         [("speed_accuracy_raytraced", 0, "RMSE vs ray-traced"), ("speed_accuracy_converged", 1, "RMSE vs converged")]
     {
-        let mut points: Vec<(String, f64, f64)> = res
-            .sweep
-            .iter()
-            .map(|p| {
-                (format!("{} {}", p.samples, p.blur.name()), p.ms, [p.rmse_vs_raytraced, p.rmse_vs_converged][pick])
-            })
-            .collect();
-        for (i, m) in setup.methods.iter().enumerate() {
+        let mut groups = sweep_groups(&res.sweep, estimator, pick);
+        let methods = setup.methods.iter().enumerate().map(|(i, m)| {
             let rows = &res.rows[i];
             let err = mean(rows.iter().filter_map(|r| [r.rmse_vs_raytraced, r.rmse_vs_converged][pick]));
-            points.push((m.name().to_string(), median(rows.iter().map(|r| r.ms).collect()), err));
-        }
+            (m.name().to_string(), median(rows.iter().map(|r| r.ms).collect()), err)
+        });
+        groups.push(Group { label: "methods at their settings".into(), points: methods.collect(), joined: false });
         charts::save(
             out,
             name,
@@ -264,9 +280,44 @@ fn write_charts(out: &OutDir, setup: &AoSetup<'_>, res: &AoResults) -> Result<()
                 title: format!("Speed against accuracy — {label}"),
                 x_label: "ms per frame".into(),
                 y_label: what.into(),
-                points,
+                groups,
             },
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ao_experiment::{SWEEP_N_MAX, SWEEP_SAMPLES};
+
+    fn point(samples: u32, blur: Blur, n_max: Option<u32>) -> SweepPoint {
+        let ms = (samples + n_max.unwrap_or(0)) as f64;
+        SweepPoint { label: String::new(), samples, blur, n_max, ms, rmse_vs_raytraced: 0.5, rmse_vs_converged: 0.25 }
+    }
+
+    #[test]
+    fn the_sweep_groups_by_parameter_and_names_each_point_by_its_value() {
+        let mut sweep: Vec<SweepPoint> =
+            [Blur::Weak, Blur::Strong].into_iter().flat_map(|b| SWEEP_SAMPLES.map(|s| point(s, b, None))).collect();
+        sweep.push(point(256, Blur::None, None));
+        sweep.extend(SWEEP_N_MAX.map(|n| point(0, Blur::None, Some(n))));
+        let groups = sweep_groups(&sweep, "ritschel", 1);
+        let labels: Vec<&str> = groups.iter().map(|g| g.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "ssao-ritschel, weak blur: samples",
+                "ssao-ritschel, strong blur: samples",
+                "ssao-ritschel, no blur: samples",
+                "tssao: n_max"
+            ]
+        );
+        let names = |g: &Group| g.points.iter().map(|p| p.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&groups[0]), ["8", "16", "32", "64", "128"]);
+        assert_eq!(names(&groups[3]), ["50", "150", "500", "1000", "1500"]);
+        assert!(groups.iter().flat_map(|g| &g.points).all(|p| p.2 == 0.25));
+        assert_eq!(groups[3].points[2].1, 500.0);
+    }
 }

@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::experiment::OutDir;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::sync::Once;
@@ -17,6 +18,16 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+/// Points of one colour in a scatter chart: the legend names the group, each point's
+/// label says which member it is (a parameter value, a method).
+#[derive(Clone, Debug)]
+pub struct Group {
+    pub label: String,
+    pub points: Vec<(String, f64, f64)>,
+    /// Whether a line joins the points in their order (a sweep over one parameter).
+    pub joined: bool,
+}
+
 /// What to draw.
 #[derive(Clone, Debug)]
 pub enum Chart {
@@ -26,12 +37,13 @@ pub enum Chart {
         y_label: String,
         series: Vec<Series>,
     },
-    /// Points with a text label each (speed against accuracy, one point per method).
+    /// Groups of labelled points (speed against accuracy: one group a parameter sweep or
+    /// a set of methods), one colour and one legend entry each.
     Scatter {
         title: String,
         x_label: String,
         y_label: String,
-        points: Vec<(String, f64, f64)>,
+        groups: Vec<Group>,
     },
     Histogram {
         title: String,
@@ -88,25 +100,16 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
             let (xr, yr) = ranges(series.iter().flat_map(|s| s.points.iter().copied()));
             let mut c = axes(root, title, x_label, y_label, xr, yr)?;
             for (i, s) in series.iter().enumerate() {
-                let color = Palette99::pick(i).to_rgba();
+                let color = colour(i);
                 c.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2)))?
                     .label(&s.label)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
-            c.configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()?;
+            legend(&mut c, SeriesLabelPosition::MiddleRight)?;
         }
-        Chart::Scatter { title, x_label, y_label, points } => {
-            let (xr, yr) = ranges(points.iter().map(|p| (p.1, p.2)));
-            let mut c = axes(root, title, x_label, y_label, xr, yr)?;
-            c.draw_series(points.iter().enumerate().map(|(i, (label, x, y))| {
-                EmptyElement::at((*x, *y))
-                    + Circle::new((0, 0), 5, Palette99::pick(i).filled())
-                    + Text::new(label.clone(), (8, -8), ("sans-serif", 14))
-            }))?;
+        Chart::Scatter { title, x_label, y_label, groups } => {
+            let (xr, yr) = ranges(groups.iter().flat_map(|g| g.points.iter().map(|p| (p.1, p.2))));
+            scatter(&mut axes(root, title, x_label, y_label, xr, yr)?, groups)?;
         }
         Chart::Histogram { title, x_label, values, bins } => {
             let bins = (*bins).max(1);
@@ -150,7 +153,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
             let mut c = axes(root, title, x_label, y_label, lo..hi, 0.0..top * 1.1)?;
             let n = series.len().max(1) as f64;
             for (k, ((label, _), v)) in series.iter().zip(&sums).enumerate() {
-                let color = Palette99::pick(k).to_rgba();
+                let color = colour(k);
                 c.draw_series(v.iter().enumerate().map(|(i, &h)| {
                     let x0 = lo + i as f64 * width + k as f64 * width / n;
                     Rectangle::new([(x0, 0.0), (x0 + width / n, h)], color.filled())
@@ -158,14 +161,62 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 .label(label)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled()));
             }
-            c.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+            legend(&mut c, SeriesLabelPosition::MiddleRight)?;
         }
     }
     Ok(())
 }
 
-type Axes<'a, DB> =
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type Axes<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The series colours: ten that stay apart on white (Tableau's ten).
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn colour(i: usize) -> RGBAColor {
+    COLOURS[i % COLOURS.len()].to_rgba()
+}
+
+/// The groups of a scatter chart.
+fn scatter<'a, DB: DrawingBackend + 'a>(c: &mut Axes<'a, DB>, groups: &[Group]) -> DrawResult<DB> {
+    for (i, g) in groups.iter().enumerate() {
+        let color = colour(i);
+        if g.joined {
+            c.draw_series(LineSeries::new(g.points.iter().map(|p| (p.1, p.2)), color.stroke_width(2)))?;
+        }
+        // Labels above the points of every other group and below the rest, so that
+        // neighbouring sweeps' labels do not print over each other.
+        let dy = if i % 2 == 0 { -18 } else { 5 };
+        c.draw_series(g.points.iter().map(|(label, x, y)| {
+            EmptyElement::at((*x, *y))
+                + Circle::new((0, 0), 5, color.filled())
+                + Text::new(label.clone(), (7, dy), ("sans-serif", 13))
+        }))?
+        .label(&g.label)
+        .legend(move |(x, y)| Circle::new((x + 9, y), 5, color.filled()));
+    }
+    legend(c, SeriesLabelPosition::UpperRight)
+}
+
+/// The legend of the series drawn with labels, at `at`.
+fn legend<'a, DB: DrawingBackend + 'a>(c: &mut Axes<'a, DB>, at: SeriesLabelPosition) -> DrawResult<DB> {
+    c.configure_series_labels()
+        .position(at)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+}
 
 /// A titled chart area with labelled axes over the given ranges.
 fn axes<'a, DB: DrawingBackend>(

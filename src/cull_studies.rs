@@ -2,7 +2,7 @@
 //! thesis 4.4, and the studies of thesis fig. 4.4, 4.9, 4.10, 4.12, 4.13 and the
 //! speed-versus-accuracy sweep of the visible-pixel threshold.
 
-use crate::charts::{self, Chart, Series};
+use crate::charts::{self, Chart, Group, Series};
 use crate::cull::{run, Algorithm, FrameRow, Setup};
 use crate::cull_output::{algorithm_summary, per_frame_chart, summary, write_frames_csv, write_main_charts};
 use crate::error::Result;
@@ -278,7 +278,11 @@ pub fn run_studies(out: &OutDir, setup: &Setup<'_>, frames: u32) -> Result<()> {
             title: "CHC++ speed against accuracy over the visible-pixel threshold".into(),
             x_label: "mean frame time (ms)".into(),
             y_label: "wrong pixels per frame".into(),
-            points: points.clone(),
+            groups: vec![Group {
+                label: "CHC++ by visible-pixel threshold t".into(),
+                points: points.clone(),
+                joined: true,
+            }],
         },
     )?;
     table.insert(

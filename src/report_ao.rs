@@ -122,7 +122,7 @@ ray-traced truth it stays level with blurred SSAO-32. On a still camera it conve
     );
     html += &claims(&sum, &res.sweep);
     for (chart, caption) in [
-        ("speed_accuracy_converged", "Speed against accuracy (noise): RMSE against the converged estimator over ms per frame, SSAO at 8–128 samples with weak and strong blur, every method."),
+        ("speed_accuracy_converged", "Speed against accuracy (noise): RMSE against the converged estimator over ms per frame. Lines are sweeps, each point named by its value: SSAO with TSSAO's estimator at 8–128 samples with weak and strong blur, 256 samples unblurred, TSSAO over n_max; the separate points are every method at its settings. Down and left is better."),
         ("speed_accuracy_raytraced", "Speed against accuracy (total error): against the ray-traced reference, screen-space bias dominates and samples stop helping."),
         ("convergence", "Error against the converged estimator per reference frame: TSSAO falls below every 32-sample baseline once its history fills."),
         ("flicker", "Temporal flicker on world-static pixels per frame: TSSAO's accumulated samples keep still surfaces still."),
