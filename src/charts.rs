@@ -98,6 +98,8 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
     match chart {
         Chart::Line { title, x_label, y_label, series } => {
             let (xr, yr) = ranges(series.iter().flat_map(|s| s.points.iter().copied()));
+            let lines: Vec<Vec<(f64, f64)>> = series.iter().map(|s| s.points.clone()).collect();
+            let at = emptiest_corner(&lines, (&xr, &yr), series.iter().map(|s| s.label.as_str()));
             let mut c = axes(root, title, x_label, y_label, xr, yr)?;
             for (i, s) in series.iter().enumerate() {
                 let color = colour(i);
@@ -105,11 +107,23 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                     .label(&s.label)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
-            legend(&mut c, SeriesLabelPosition::MiddleRight)?;
+            legend(&mut c, at)?;
         }
         Chart::Scatter { title, x_label, y_label, groups } => {
             let (xr, yr) = ranges(groups.iter().flat_map(|g| g.points.iter().map(|p| (p.1, p.2))));
-            scatter(&mut axes(root, title, x_label, y_label, xr, yr)?, groups)?;
+            let lines: Vec<Vec<(f64, f64)>> = groups
+                .iter()
+                .flat_map(|g| {
+                    let points = g.points.iter().map(|p| (p.1, p.2));
+                    if g.joined {
+                        vec![points.collect()]
+                    } else {
+                        points.map(|p| vec![p]).collect()
+                    }
+                })
+                .collect();
+            let at = emptiest_corner(&lines, (&xr, &yr), groups.iter().map(|g| g.label.as_str()));
+            scatter(&mut axes(root, title, x_label, y_label, xr, yr)?, groups, at)?;
         }
         Chart::Histogram { title, x_label, values, bins } => {
             let bins = (*bins).max(1);
@@ -150,7 +164,18 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 })
                 .collect();
             let top = sums.iter().flatten().copied().fold(0.0, f64::max).max(1e-12);
-            let mut c = axes(root, title, x_label, y_label, lo..hi, 0.0..top * 1.1)?;
+            // Each bar as its vertical line, for the legend's placement.
+            let bars: Vec<Vec<(f64, f64)>> = sums
+                .iter()
+                .flat_map(|v| {
+                    v.iter()
+                        .enumerate()
+                        .map(|(i, &h)| vec![(lo + (i as f64 + 0.5) * width, 0.0), (lo + (i as f64 + 0.5) * width, h)])
+                })
+                .collect();
+            let (xr, yr) = (lo..hi, 0.0..top * 1.1);
+            let at = emptiest_corner(&bars, (&xr, &yr), series.iter().map(|s| s.0.as_str()));
+            let mut c = axes(root, title, x_label, y_label, xr, yr)?;
             let n = series.len().max(1) as f64;
             for (k, ((label, _), v)) in series.iter().zip(&sums).enumerate() {
                 let color = colour(k);
@@ -161,7 +186,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
                 .label(label)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled()));
             }
-            legend(&mut c, SeriesLabelPosition::MiddleRight)?;
+            legend(&mut c, at)?;
         }
     }
     Ok(())
@@ -188,7 +213,11 @@ fn colour(i: usize) -> RGBAColor {
 }
 
 /// The groups of a scatter chart.
-fn scatter<'a, DB: DrawingBackend + 'a>(c: &mut Axes<'a, DB>, groups: &[Group]) -> DrawResult<DB> {
+fn scatter<'a, DB: DrawingBackend + 'a>(
+    c: &mut Axes<'a, DB>,
+    groups: &[Group],
+    at: SeriesLabelPosition,
+) -> DrawResult<DB> {
     for (i, g) in groups.iter().enumerate() {
         let color = colour(i);
         if g.joined {
@@ -205,7 +234,46 @@ fn scatter<'a, DB: DrawingBackend + 'a>(c: &mut Axes<'a, DB>, groups: &[Group]) 
         .label(&g.label)
         .legend(move |(x, y)| Circle::new((x + 9, y), 5, color.filled()));
     }
-    legend(c, SeriesLabelPosition::UpperRight)
+    legend(c, at)
+}
+
+/// The place among the plot's corners (upper right first) where a legend of `labels`
+/// covers the fewest samples of `lines` (polylines in data coordinates, a point being a
+/// line of one), in the ranges `xr`, `yr`.
+fn emptiest_corner<'l>(
+    lines: &[Vec<(f64, f64)>],
+    (xr, yr): (&std::ops::Range<f64>, &std::ops::Range<f64>),
+    labels: impl Iterator<Item = &'l str>,
+) -> SeriesLabelPosition {
+    // The legend's size as a fraction of the plot (about 856 × 490 of the 960 × 600
+    // chart): a 14 px font's line per entry, its longest label's width.
+    let (n, chars) = labels.fold((0, 0), |(n, c), l| (n + 1, c.max(l.chars().count())));
+    let w = ((30.0 + 7.5 * chars as f64) / 856.0).min(1.0);
+    let h = ((12.0 + 19.0 * n as f64) / 490.0).min(1.0);
+    let to_unit = |(x, y): (f64, f64)| ((x - xr.start) / (xr.end - xr.start), (y - yr.start) / (yr.end - yr.start));
+    let mut samples = vec![];
+    for line in lines {
+        samples.extend(line.first().map(|&p| to_unit(p)));
+        for pair in line.windows(2) {
+            let (a, b) = (to_unit(pair[0]), to_unit(pair[1]));
+            samples.extend((1..=32).map(|k| {
+                let t = k as f64 / 32.0;
+                (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+            }));
+        }
+    }
+    let corners = [
+        (SeriesLabelPosition::UpperRight, 1.0 - w, 1.0 - h),
+        (SeriesLabelPosition::UpperLeft, 0.0, 1.0 - h),
+        (SeriesLabelPosition::LowerRight, 1.0 - w, 0.0),
+        (SeriesLabelPosition::LowerLeft, 0.0, 0.0),
+        (SeriesLabelPosition::MiddleRight, 1.0 - w, 0.5 - h / 2.0),
+    ];
+    let covered = |&(_, u, v): &(SeriesLabelPosition, f64, f64)| {
+        samples.iter().filter(|p| p.0 >= u && p.0 <= u + w && p.1 >= v && p.1 <= v + h).count()
+    };
+    // The first of the least covered (`min_by_key` keeps the first of equals).
+    corners.iter().min_by_key(|c| covered(c)).map_or(SeriesLabelPosition::UpperRight, |c| c.0.clone())
 }
 
 /// The legend of the series drawn with labels, at `at`.
@@ -251,4 +319,28 @@ fn ranges(points: impl Iterator<Item = (f64, f64)>) -> (std::ops::Range<f64>, st
         (lo - d)..(hi + d)
     };
     (pad(b[0], b[1]), pad(b[2], b[3]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn corner(lines: &[Vec<(f64, f64)>]) -> SeriesLabelPosition {
+        emptiest_corner(lines, (&(0.0..1.0), &(0.0..1.0)), ["a series"].into_iter())
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_data_are_not() {
+        let along_the_top = vec![(0.0, 0.95), (1.0, 0.95)];
+        assert!(matches!(corner(&[along_the_top]), SeriesLabelPosition::LowerRight));
+        let rising = vec![(0.0, 0.0), (1.0, 1.0)];
+        assert!(matches!(corner(&[rising]), SeriesLabelPosition::UpperLeft));
+        // Points only at the upper corners and the lower right one.
+        let points = [(0.99, 0.99), (0.01, 0.99), (0.99, 0.01)].map(|p| vec![p]);
+        assert!(matches!(corner(&points), SeriesLabelPosition::LowerLeft));
+        assert!(matches!(corner(&[]), SeriesLabelPosition::UpperRight));
+        // A segment crossing a corner counts though none of its end points lies there.
+        let across = vec![(0.5, 0.97), (1.5, 0.97)];
+        assert!(matches!(corner(&[across]), SeriesLabelPosition::UpperLeft));
+    }
 }
