@@ -220,9 +220,9 @@ the tables count them. A claim not reproduced is a finding, explained in the REA
             charts.extend([
                 ("ablation", "CHC with one CHC++ component added at a time (fig. 4.9): which part brings the gain."),
                 ("batch_size", "Mean frame time against the batch size b (fig. 4.12): flat over a wide range."),
-                ("threshold", "Speed against accuracy over the visible-pixel threshold: larger thresholds save queries and cost wrong pixels."),
+                ("threshold", "Speed against accuracy over the visible-pixel threshold: larger thresholds save time and cost wrong pixels."),
                 ("shaders", "Shader complexity (fig. 4.10): depth only, fixed, material shaders."),
-                ("frustum_handling", "Swift turns (fig. 4.13): keeping the classification of previously frustum-culled nodes avoids the drops."),
+                ("frustum_handling", "Swift turns (fig. 4.13): the old and the new handling of previously frustum-culled nodes. The thesis's new handling keeps their classification to avoid the drops after each turn; compare the two lines there (the README's culling section says what it does on this walk)."),
             ]);
         }
         for (chart, caption) in charts {

@@ -124,8 +124,8 @@ ray-traced truth it stays level with blurred SSAO-32. On a still camera it conve
     for (chart, caption) in [
         ("speed_accuracy_converged", "Speed against accuracy (noise): RMSE against the converged estimator over ms per frame. Lines are sweeps, each point named by its value: SSAO with TSSAO's estimator at 8–128 samples with weak and strong blur, 256 samples unblurred, TSSAO over n_max; the separate points are every method at its settings. Down and left is better."),
         ("speed_accuracy_raytraced", "Speed against accuracy (total error): against the ray-traced reference, screen-space bias dominates and samples stop helping."),
-        ("convergence", "Error against the converged estimator per reference frame: TSSAO falls below every 32-sample baseline once its history fills."),
-        ("flicker", "Temporal flicker on world-static pixels per frame: TSSAO's accumulated samples keep still surfaces still."),
+        ("convergence", "Error against the converged estimator per reference frame. The thesis expects TSSAO to fall below the 32-sample baselines once its history fills; the claims above say whether it does on this walk, and the finding above why it may drift instead."),
+        ("flicker", "Temporal flicker on world-static pixels per frame: TSSAO's accumulated samples are meant to keep still surfaces still (the last claim above)."),
         ("ghosting", "Error by frames since a disocclusion: how long a method needs to catch up on newly visible surfaces."),
     ] {
         let _ = writeln!(html, "<figure><img src=\"{sub}/{chart}.svg\" alt=\"{chart}\" width=\"520\"><figcaption>{caption}<br><code>{command}</code></figcaption></figure>");
