@@ -238,16 +238,23 @@ the tables count them. A claim not reproduced is a finding, explained in the REA
     Ok(html)
 }
 
-/// The table of the thesis's claims: claim, what was measured, whether it holds.
+/// The table of the thesis's claims: claim, what was measured, whether it holds (plain
+/// text, escaped here: claims compare with `<`).
 pub fn claims_table<C: AsRef<str>>(claims: &[(C, String, bool)]) -> String {
     let mut html = String::from("<table><tr><th>claim of the thesis</th><th>measured</th><th>reproduced</th></tr>\n");
     for (claim, measured, ok) in claims {
         let _ = writeln!(
             html,
-            "<tr><td>{}</td><td>{measured}</td><td>{}</td></tr>",
-            claim.as_ref(),
+            "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(claim.as_ref()),
+            escape(measured),
             if *ok { "yes" } else { "no" }
         );
     }
     html + "</table>\n"
+}
+
+/// Text for HTML: `&`, `<` and `>` as entities.
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }

@@ -96,7 +96,7 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
         html += "</table>\n";
         let cost = |n: &str| r.results.iter().find(|m| m.name == n).map_or(f64::NAN, |m| m.render_cost);
         let best_kd = cost("kd-casm").min(cost("kd-lasm"));
-        let claims = [
+        let mut claims = vec![
             (
                 "AV-M is 20–30% better than the best baseline (3.4.5.3)",
                 format!("AV-M / best kD = {:.3}", avm / best_kd),
@@ -108,11 +108,6 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
                 avm < cost("avs"),
             ),
             (
-                "KD-CASM beats KD-LASM in the city (horizontal splits matter)",
-                format!("{:.1} vs {:.1}", cost("kd-casm"), cost("kd-lasm")),
-                cost("kd-casm") < cost("kd-lasm"),
-            ),
-            (
                 "auto-partition BSP performs worst",
                 format!(
                     "BSP {:.1}; worst other {:.1}",
@@ -122,6 +117,14 @@ Cells are boxes (axis-aligned splits only; the auto-partition BSP uses the axis-
                 ["avs", "avm", "kd-casm", "kd-lasm", "kd-vt"].iter().all(|&n| cost("bsp") >= cost(n)),
             ),
         ];
+        // The thesis makes this claim of its city only (3.4.5.3).
+        if scene == "city" {
+            claims.push((
+                "KD-CASM beats KD-LASM in the city (horizontal splits matter)",
+                format!("{:.1} vs {:.1}", cost("kd-casm"), cost("kd-lasm")),
+                cost("kd-casm") < cost("kd-lasm"),
+            ));
+        }
         html += &crate::report::claims_table(&claims);
         let mut figures = vec![
             ("render_cost.svg", "Expected render cost against the number of view cells for every method (fig. 3.8)."),
