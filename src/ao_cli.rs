@@ -17,8 +17,10 @@ pub struct AoArgs {
     /// Comma-separated: ssao-crytek, ssao-fc, ssao-ritschel, hbao, tssao.
     #[arg(long, default_value = "ssao-crytek,ssao-fc,ssao-ritschel,hbao,tssao", value_delimiter = ',')]
     pub methods: Vec<String>,
+    /// Width in pixels of the G-buffers and AO images.
     #[arg(long, default_value_t = 320)]
     pub width: u32,
+    /// Height in pixels.
     #[arg(long, default_value_t = 240)]
     pub height: u32,
     /// Run only the first N frames of the walkthrough.
@@ -73,10 +75,13 @@ pub struct TssaoArgs {
     /// Clamp of the sample count (table 5.1: 500–1500).
     #[arg(long, default_value_t = 1000)]
     pub n_max: u32,
+    /// Convergence at which the spatial filter has shrunk to nothing (eq. 5.11).
     #[arg(long, default_value_t = 0.2)]
     pub c_adaptive: f32,
+    /// Convergence from which a pixel takes k₂ samples instead of k₁ (5.2.5.2).
     #[arg(long, default_value_t = 0.3)]
     pub c_spatial: f32,
+    /// Convergence from which the sampling pattern is no longer rotated per pixel (5.2.6).
     #[arg(long, default_value_t = 0.5)]
     pub c_rot: f32,
     /// Spatial filter support in pixels (9 → 9×9).
