@@ -87,7 +87,7 @@ the budget.</p>\n",
                 int < best_seq,
             ),
             (
-                "the target of issue 8: INT ≤ 0.85 × the best SEQ",
+                "vislab's own target (not the thesis's): INT ≤ 0.85 × the best SEQ",
                 format!("{:.3}", int / best_seq),
                 int <= 0.85 * best_seq,
             ),
@@ -100,7 +100,7 @@ the budget.</p>\n",
         html += &crate::report::claims_table(&claims);
         let figures = [
             ("render_cost_memory.svg", "Expected render cost against memory along each construction, measured with the evaluation samples (fig. 3.17 centre/bottom)."),
-            ("cells_per_object.svg", "View cells per object as the subdivision proceeds: SEQ's grows steadily, INT's adapts (fig. 3.18 left)."),
+            ("cells_per_object.svg", "View cells per object as the subdivision proceeds (fig. 3.18 left). In the thesis SEQ's ratio grows monotonically while INT's adapts to the scene, falling and then rising again; compare the shapes here (the README's subdivision section discusses them)."),
             ("histogram.svg", "How the view space volume spreads over cell render costs at the budget (fig. 3.18 right): more volume at low cost is better."),
             ("cut_int.png", "A horizontal cut 1.7 m above the view space floor through INT's view cells, blue (cheap) to yellow (expensive), boundaries black (fig. 3.19)."),
             ("objects_int.png", "INT's objects in colour from the first walkthrough's first camera: look where the object partition is fine and where coarse (fig. 3.19)."),

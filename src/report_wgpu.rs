@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 
 /// Runs the wgpu checks; returns the section.
 pub fn wgpu_section(out: &OutDir, quick: bool) -> Result<String> {
-    let mut html = String::from("<h2>wgpu backend against the simulator (issue 9)</h2>\n");
+    let mut html = String::from("<h2>wgpu backend against the simulator</h2>\n");
     let scale = if quick { Scale::Tiny } else { Scale::Default };
     let probe = scenes::load("cathedral", Scale::Tiny, 1)?;
     if let Err(e) = vislab_raster::device::gpu::GpuDevice::new(&probe.scene, 1, 1, None) {
