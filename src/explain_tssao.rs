@@ -30,7 +30,8 @@ pub fn write(out: &OutDir, s: &LoadedScene, path: &CameraPath, frame: u32, width
         let p = out.path(&format!("{name}.png"))?;
         images::write_png(&p, width, height, &px).map_err(|e| Error::new(p.display().to_string(), e))?;
     }
-    let captions = "tssao_age.png: red pixels were invalidated just now, fading to black over 30 frames; white ones sample at the converged rate (thesis fig. 5.7).\n\
+    let captions = "tssao_age.png: red pixels were invalidated just now, fading to black over 30 frames; white ones sample at the converged rate;\n\
+dark blue ones entered the screen this frame (thesis fig. 5.7).\n\
 Look for disocclusions trailing moving objects and the screen edges entering the view.\n\
 tssao_convergence.png: conv(p) = min(n_t, n_max)/n_max, black 0, white 1; tssao_ao.png: TSSAO's AO.\n\
 Where it is dark TSSAO spends k1 = 32 samples and the spatial filter; where it is bright only k2 = 8.\n";

@@ -136,7 +136,7 @@ ray-traced truth it stays level with blurred SSAO-32. On a still camera it conve
         let _ = writeln!(
             html,
             "<h4>Frame {f}</h4>\n<figure><img src=\"{sub}/side_by_side_{f:04}.png\" alt=\"side by side {f}\" width=\"1060\"><figcaption>AO side by side (fig. 5.11), left to right: {}.<br>Look at the contact shadows under pews and the crispness of TSSAO next to the blurred baselines.</figcaption></figure>\n\
-<figure><img src=\"{sub}/tssao_age_{f:04}.png\" alt=\"TSSAO invalidation {f}\" width=\"320\"><figcaption>TSSAO invalidation by age (fig. 5.7): red just invalidated, fading to black; white converged (conv ≥ c_spatial).<br>Disocclusions trail the moving figure, box and sculpture and the screen edges.</figcaption></figure>\n\
+<figure><img src=\"{sub}/tssao_age_{f:04}.png\" alt=\"TSSAO invalidation {f}\" width=\"320\"><figcaption>TSSAO invalidation by age (fig. 5.7): red just invalidated, fading to black; white converged (conv ≥ c_spatial); dark blue entered the screen this frame.<br>Disocclusions trail the moving figure, box and sculpture and the screen edges.</figcaption></figure>\n\
 <figure><img src=\"{sub}/tssao_convergence_{f:04}.png\" alt=\"TSSAO convergence {f}\" width=\"320\"><figcaption>TSSAO convergence conv(p) = min(n_t, n_max)/n_max, black 0, white 1.<br>Where it is dark, TSSAO spends k₁ = 32 samples and the spatial filter.</figcaption></figure>\n\
 <figure><img src=\"{sub}/shaded_tssao_{f:04}.png\" alt=\"shaded {f}\" width=\"320\"><figcaption>The frame shaded with TSSAO's AO modulating the ambient term.<br><code>{command}</code></figcaption></figure>",
             order.trim()
