@@ -43,6 +43,7 @@ pub mod profiles;
 pub mod render;
 pub mod report;
 pub mod report_ao;
+pub mod report_contents;
 pub mod report_geometry;
 pub mod report_raster;
 pub mod report_subdivide;

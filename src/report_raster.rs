@@ -57,8 +57,8 @@ pub fn raster_section(out: &OutDir, quick: bool) -> Result<String> {
         };
         let _ = writeln!(
             rows,
-            "<tr><td>{name}</td><td>{about}</td><td>{one:.2} {unit}</td><td>{two:.2} {unit}</td><td>{goal}</td><td>{}</td></tr>",
-            if met { "met" } else { "missed" }
+            "<tr class=\"target {met}\"><td>{name}</td><td>{about}</td><td>{one:.2} {unit}</td><td>{two:.2} {unit}</td><td>{goal}</td><td>{met}</td></tr>",
+            met = if met { "met" } else { "missed" }
         );
     }
     let machine = v["machine"].as_str().unwrap_or("");

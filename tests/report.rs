@@ -21,8 +21,12 @@ fn the_quick_report_loads_every_image_in_a_browser() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let index = dir.join("index.html");
     let html = std::fs::read_to_string(&index).unwrap();
-    assert!(html.contains("<h2>Online occlusion culling"), "the culling section is missing");
-    assert!(html.contains("<h2>The rasterizer on this machine"), "the rasterizer section is missing");
+    assert!(html.contains("\">Online occlusion culling (thesis chapter 4)</h2>"), "the culling section is missing");
+    assert!(html.contains("\">The rasterizer on this machine</h2>"), "the rasterizer section is missing");
+    let sections = html.matches("<h2 id=\"s").count();
+    assert!(sections >= 6, "sections without ids: {sections} with");
+    assert_eq!(html.matches("<li><a href=\"#s").count(), sections, "the contents list every section");
+    assert!(html.contains("claims reproduced"), "the contents count the claims");
     let bench: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("raster_bench.json")).unwrap()).unwrap();
     let names: Vec<&str> = bench["workloads"].as_array().unwrap().iter().map(|w| w["name"].as_str().unwrap()).collect();
