@@ -226,15 +226,28 @@ fn scatter<'a, DB: DrawingBackend + 'a>(
         // Labels above the points of every other group and below the rest, so that
         // neighbouring sweeps' labels do not print over each other.
         let dy = if i % 2 == 0 { -18 } else { 5 };
-        c.draw_series(g.points.iter().map(|(label, x, y)| {
-            EmptyElement::at((*x, *y))
+        c.draw_series(coincident_joined(&g.points).into_iter().map(|(label, x, y)| {
+            EmptyElement::at((x, y))
                 + Circle::new((0, 0), 5, color.filled())
-                + Text::new(label.clone(), (7, dy), ("sans-serif", 13))
+                + Text::new(label, (7, dy), ("sans-serif", 13))
         }))?
         .label(&g.label)
         .legend(move |(x, y)| Circle::new((x + 9, y), 5, color.filled()));
     }
     legend(c, at)
+}
+
+/// The points with those at the same place as an earlier one folded into it, their
+/// labels joined ("t=0, t=1"), so that no label is printed over another.
+fn coincident_joined(points: &[(String, f64, f64)]) -> Vec<(String, f64, f64)> {
+    let mut out: Vec<(String, f64, f64)> = vec![];
+    for (label, x, y) in points {
+        match out.iter_mut().find(|p| p.1 == *x && p.2 == *y) {
+            Some(p) => p.0 = format!("{}, {label}", p.0),
+            None => out.push((label.clone(), *x, *y)),
+        }
+    }
+    out
 }
 
 /// The place among the plot's corners (upper right first) where a legend of `labels`
@@ -327,6 +340,13 @@ mod tests {
 
     fn corner(lines: &[Vec<(f64, f64)>]) -> SeriesLabelPosition {
         emptiest_corner(lines, (&(0.0..1.0), &(0.0..1.0)), ["a series"].into_iter())
+    }
+
+    #[test]
+    fn points_at_one_place_share_one_label() {
+        let p = |l: &str, x: f64| (l.to_string(), x, 0.0);
+        let joined = coincident_joined(&[p("t=0", 4.7), p("t=1", 4.7), p("t=4", 4.6), p("t=16", 4.7)]);
+        assert_eq!(joined, [p("t=0, t=1, t=16", 4.7), p("t=4", 4.6)]);
     }
 
     #[test]
