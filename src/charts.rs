@@ -110,6 +110,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
             legend(&mut c, at)?;
         }
         Chart::Scatter { title, x_label, y_label, groups } => {
+            let groups = &off_scale(groups);
             let (xr, yr) = ranges(groups.iter().flat_map(|g| g.points.iter().map(|p| (p.1, p.2))));
             let lines: Vec<Vec<(f64, f64)>> = groups
                 .iter()
@@ -237,6 +238,45 @@ fn scatter<'a, DB: DrawingBackend + 'a>(
     legend(c, at)
 }
 
+/// The groups with far outlying single points (of groups not joined by a line) brought
+/// down to just above the others, their labels carrying the value and an arrow
+/// ("ssao-crytek ↑ 0.340"), so that one outlier does not squeeze the rest of the chart
+/// into a strip. A point is outlying when it lies more than three times the others' span
+/// above them; at most a quarter of the points are moved.
+fn off_scale(groups: &[Group]) -> Vec<Group> {
+    let mut groups = groups.to_vec();
+    let total: usize = groups.iter().map(|g| g.points.len()).sum();
+    for _ in 0..total / 4 {
+        let top = groups
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| !g.joined)
+            .flat_map(|(gi, g)| g.points.iter().enumerate().map(move |(pi, p)| (gi, pi, p.2)))
+            .filter(|p| p.2.is_finite())
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        let Some((gi, pi, y)) = top else { break };
+        let others = groups.iter().enumerate().flat_map(|(g, group)| {
+            group.points.iter().enumerate().filter(move |&(p, _)| (g, p) != (gi, pi)).map(|(_, p)| p.2)
+        });
+        let (lo, hi) =
+            others.filter(|y| y.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+        let span = hi - lo;
+        if !(span > 0.0 && y - hi > 3.0 * span) {
+            break;
+        }
+        let p = &mut groups[gi].points[pi];
+        p.0 = format!("{} ↑ {}", p.0, significant(y));
+        p.2 = hi + 0.1 * span;
+    }
+    groups
+}
+
+/// `v` with three significant digits.
+fn significant(v: f64) -> String {
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
 /// The points with those at the same place as an earlier one folded into it, their
 /// labels joined ("t=0, t=1"), so that no label is printed over another.
 fn coincident_joined(points: &[(String, f64, f64)]) -> Vec<(String, f64, f64)> {
@@ -340,6 +380,28 @@ mod tests {
 
     fn corner(lines: &[Vec<(f64, f64)>]) -> SeriesLabelPosition {
         emptiest_corner(lines, (&(0.0..1.0), &(0.0..1.0)), ["a series"].into_iter())
+    }
+
+    #[test]
+    fn a_far_outlier_is_brought_down_with_its_value() {
+        let sweep = Group {
+            label: "sweep".into(),
+            points: vec![("8".into(), 1.0, 0.04), ("16".into(), 2.0, 0.05)],
+            joined: true,
+        };
+        let methods = |crytek: f64| Group {
+            label: "methods".into(),
+            points: vec![("fc".into(), 3.0, 0.08), ("crytek".into(), 4.0, crytek)],
+            joined: false,
+        };
+        let moved = off_scale(&[sweep.clone(), methods(0.34)]);
+        assert_eq!(moved[1].points[1], ("crytek ↑ 0.340".to_string(), 4.0, 0.08 + 0.1 * 0.04));
+        assert_eq!(moved[0].points, sweep.points, "sweeps are kept whole");
+        assert_eq!(moved[1].points[0], methods(0.34).points[0]);
+        // Within three spans of the others: left where it is.
+        assert_eq!(off_scale(&[sweep.clone(), methods(0.19)])[1].points, methods(0.19).points);
+        assert_eq!(significant(0.0345), "0.0345");
+        assert_eq!(significant(27.64), "27.6");
     }
 
     #[test]

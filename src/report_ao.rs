@@ -123,7 +123,7 @@ ray-traced truth it stays level with blurred SSAO-32. On a still camera it conve
     html += &claims(&sum, &res.sweep);
     for (chart, caption) in [
         ("speed_accuracy_converged", "Speed against accuracy (noise): RMSE against the converged estimator over ms per frame. Lines are sweeps, each point named by its value: SSAO with TSSAO's estimator at 8–128 samples with weak and strong blur, 256 samples unblurred, TSSAO over n_max; the separate points are every method at its settings. Down and left is better."),
-        ("speed_accuracy_raytraced", "Speed against accuracy (total error): against the ray-traced reference, screen-space bias dominates and samples stop helping."),
+        ("speed_accuracy_raytraced", "Speed against accuracy (total error): against the ray-traced reference, screen-space bias dominates and samples stop helping. A method far above the rest (Crytek's grey flat surfaces) is drawn just above them, its label giving its value after ↑."),
         ("convergence", "Error against the converged estimator per reference frame. The thesis expects TSSAO to fall below the 32-sample baselines once its history fills; the claims above say whether it does on this walk, and the finding above why it may drift instead."),
         ("flicker", "Temporal flicker on world-static pixels per frame: TSSAO's accumulated samples are meant to keep still surfaces still (the last claim above)."),
         ("ghosting", "Error by frames since a disocclusion: how long a method needs to catch up on newly visible surfaces."),
