@@ -390,7 +390,7 @@ pub fn run(setup: &AoSetup<'_>, progress: &dyn Fn(u32)) -> Result<AoResults> {
                 row.rmse_vs_converged = Some(metrics::rmse(&ao, conv, &fb.inner));
                 row.ssim_vs_raytraced = Some(metrics::ssim(&ao, traced, setup.width, setup.height));
                 row.ssim_vs_converged = Some(metrics::ssim(&ao, conv, setup.width, setup.height));
-                ghosting[i].add(&ao, conv, &age, &fb.inner);
+                ghosting[i].add(&ao, conv, &age, frame, &fb.inner);
             }
             if picture {
                 pictures.ao.push((frame, setup.methods[i].name().to_string(), ao.clone()));

@@ -128,13 +128,18 @@ pub struct Ghosting {
 }
 
 impl Ghosting {
-    /// Adds one frame: |ao − reference| of each covered pixel by its disocclusion age.
-    pub fn add(&mut self, ao: &[f32], reference: &[f32], age: &[u32], g: &GBuffer) {
+    /// Adds frame `frame` of the walk: |ao − reference| of each covered pixel by its
+    /// disocclusion age. A pixel whose age equals `frame` has been on screen since the
+    /// first frame, not disoccluded: it counts only once it is as old as the steady state
+    /// (below that, such pixels — all the static view, on every reference frame a multiple
+    /// of the reference spacing — filled the bins of those ages with easy pixels).
+    pub fn add(&mut self, ao: &[f32], reference: &[f32], age: &[u32], frame: u32, g: &GBuffer) {
         if self.sum.is_empty() {
             self.sum = vec![0.0; GHOST_AGES + 1];
             self.count = vec![0; GHOST_AGES + 1];
         }
-        for p in (0..ao.len()).filter(|&p| g.valid[p]) {
+        let since_start = |p: usize| age[p] == frame && (frame as usize) < GHOST_AGES;
+        for p in (0..ao.len()).filter(|&p| g.valid[p] && !since_start(p)) {
             let a = (age[p] as usize).min(GHOST_AGES);
             self.sum[a] += (ao[p] - reference[p]).abs() as f64;
             self.count[a] += 1;
@@ -160,5 +165,28 @@ impl Ghosting {
             }
         }
         frames
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Mat4;
+
+    #[test]
+    fn pixels_on_screen_since_the_first_frame_are_no_disocclusions() {
+        let mut g = GBuffer::background(3, 1, Mat4::IDENTITY, Mat4::IDENTITY);
+        g.valid = vec![true; 3];
+        let (ao, reference) = ([0.5, 0.5, 0.5], [0.5, 0.25, 0.0]);
+        let mut ghosting = Ghosting::default();
+        // Frame 10: the first pixel was disoccluded 10 frames ago only in appearance (it
+        // has been seen since frame 0), the second 3 frames ago.
+        ghosting.add(&ao, &reference, &[10, 3, 10], 10, &g);
+        assert_eq!(ghosting.error_at(10), None);
+        assert_eq!(ghosting.error_at(3), Some(0.25));
+        // Frame 40: pixels seen since the start are the steady state now.
+        ghosting.add(&ao, &reference, &[40, 12, 40], 40, &g);
+        assert_eq!(ghosting.error_at(GHOST_AGES), Some(0.25));
+        assert_eq!(ghosting.error_at(12), Some(0.25));
     }
 }
