@@ -137,7 +137,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Dra
             }
             let top = counts.iter().copied().max().unwrap_or(1).max(1);
             let mut c = ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 24))
+                .caption(title, ("sans-serif", title_size(title)))
                 .margin(16)
                 .x_label_area_size(48)
                 .y_label_area_size(72)
@@ -349,13 +349,20 @@ fn axes<'a, DB: DrawingBackend>(
     yr: std::ops::Range<f64>,
 ) -> std::result::Result<Axes<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     let mut c = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 24))
+        .caption(title, ("sans-serif", title_size(title)))
         .margin(16)
         .x_label_area_size(48)
         .y_label_area_size(72)
         .build_cartesian_2d(xr, yr)?;
     c.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
     Ok(c)
+}
+
+/// The title's font size: 24 px, smaller for titles that would not fit the chart's width
+/// (about 70 characters fit at 24 px), down to 14 px.
+fn title_size(title: &str) -> u32 {
+    let chars = title.chars().count().max(1) as u32;
+    (24 * 70 / chars).clamp(14, 24)
 }
 
 /// Axis ranges around points, padded, never empty.
@@ -402,6 +409,15 @@ mod tests {
         assert_eq!(off_scale(&[sweep.clone(), methods(0.19)])[1].points, methods(0.19).points);
         assert_eq!(significant(0.0345), "0.0345");
         assert_eq!(significant(27.64), "27.6");
+    }
+
+    #[test]
+    fn long_titles_get_a_smaller_font() {
+        assert_eq!(title_size("Frame times, city city/street (gf8800)"), 24);
+        let long =
+            "Frame times on office/walk: measured on llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan) against simulated";
+        assert!(title_size(long) < 18);
+        assert_eq!(title_size(&"x".repeat(500)), 14);
     }
 
     #[test]
