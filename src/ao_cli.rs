@@ -33,7 +33,7 @@ pub struct AoArgs {
     #[arg(long, default_value = "weak")]
     pub blur: String,
     /// AO radius in world units (metres in the procedural scenes).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub radius: f32,
     /// Compute the references and errors on every n-th frame.
     #[arg(long, default_value_t = 4)]
@@ -48,7 +48,7 @@ pub struct AoArgs {
     #[arg(long)]
     pub half_resolution: bool,
     /// Guard band on each side, as a fraction of the screen (thesis: 0.05–0.1).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub guard_band: f32,
     /// ms_per_frame from the wall clock (measured) or from buffer reads (modeled,
     /// deterministic).
@@ -76,22 +76,22 @@ pub struct TssaoArgs {
     #[arg(long, default_value_t = 1000)]
     pub n_max: u32,
     /// Convergence at which the spatial filter has shrunk to nothing (eq. 5.11).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
     pub c_adaptive: f32,
     /// Convergence from which a pixel takes k₂ samples instead of k₁ (5.2.5.2).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     pub c_spatial: f32,
     /// Convergence from which the sampling pattern is no longer rotated per pixel (5.2.6).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub c_rot: f32,
     /// Spatial filter support in pixels (9 → 9×9).
     #[arg(long, default_value_t = 9)]
     pub filter_width: u32,
     /// ε of the relative depth test (eq. 5.8).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
     pub depth_epsilon: f32,
     /// ε of the neighbourhood test (eq. 5.9) as a fraction of the radius.
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
     pub neighbourhood_epsilon: f32,
     /// n_max for one frame after a neighbourhood change (0: full invalidation).
     #[arg(long, default_value_t = 48)]

@@ -37,9 +37,19 @@ pub fn thread_pool(n: usize) -> crate::Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| crate::Error::new("--threads", e.to_string()))
 }
 
+/// The workloads of `vislab bench raster`, in the order they run.
+pub const WORKLOADS: [&str; 7] =
+    ["random10_b2f", "random10_f2b", "random50_b2f", "random50_f2b", "city_frame", "query_hiz_reject", "query_partial"];
+
 /// Runs the workloads whose name contains `only` on each thread count, drawing with the
 /// block kernels `k`, and returns the JSON report.
 pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value> {
+    if !WORKLOADS.iter().any(|w| w.contains(only)) {
+        return Err(crate::Error::new(
+            format!("--only {only}"),
+            format!("no workload's name contains it (workloads: {})", WORKLOADS.join(", ")),
+        ));
+    }
     let pools = threads.iter().map(|&n| Ok((n, thread_pool(n)?))).collect::<crate::Result<Vec<_>>>()?;
     // Only for the city frame: generating the city takes longer than the other workloads.
     let city = if "city_frame".contains(only) {

@@ -19,7 +19,7 @@ pub struct SubdivideArgs {
     #[arg(long, default_value_t = 2_000_000)]
     pub eval_samples: u32,
     /// Memory budget of view cells, objects and PVSs (eq. 3.3), in MiB.
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, default_value_t = 8.0, allow_negative_numbers = true)]
     pub memory_mb: f64,
     /// Comma-separated: int and seq-K (K objects by SAH, e.g. seq-10k); default: int and
     /// SEQ with one object per 100 and per ~17 triangles (the reference's 10k and 60k
@@ -49,7 +49,7 @@ pub struct SubdivideArgs {
     pub initial_objects: usize,
     /// Rays per PVS entry from which a node's estimates need no undersampling correction
     /// (3.5.4.1); 1 turns the correction off.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = 4.0, allow_negative_numbers = true)]
     pub trust_ratio: f64,
     /// States evaluated along each construction (points of the render cost/memory curve).
     #[arg(long, default_value_t = 24)]

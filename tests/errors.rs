@@ -90,6 +90,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (on(&ao, &["--blur", "fuzzy"], &out), "--blur fuzzy: unknown blur"),
         (on(&ao, &["--samples", "0"], &out), "--samples 0: must be at least 1"),
         (on(&ao, &["--c-rot", "2"], &out), "c_rot must be in [0, 1], got 2"),
+        (on(&ao, &["--c-adaptive", "-0.5"], &out), "c_adaptive must be in [0, 1], got -0.5"),
         (on(&ao, &["--radius=-1"], &out), "--radius -1: must be a positive number"),
         (on(&ao, &["--guard-band", "0.9"], &out), "--guard-band 0.9: must be in [0, 0.5]"),
         (on(&ao, &["--estimator", "vray"], &out), "--estimator vray: unknown estimator"),
@@ -141,6 +142,7 @@ fn every_bad_input_gets_one_line_naming_it_and_exit_code_2() {
         (vec!["bench", "raster", "--kernels", "sse9"], "--kernels sse9: not a set of block kernels this CPU runs"),
         (vec!["bench", "ao", "--kernels", "scalar"], "--kernels scalar: only `bench raster` chooses block kernels"),
         (vec!["bench", "device", "--only", "city"], "--only city: only `bench raster` selects workloads"),
+        (vec!["bench", "raster", "--only", "city_frames"], "--only city_frames: no workload's name contains it"),
         (vec!["launch"], "unrecognized subcommand 'launch'"),
     ];
     for (args, expect) in cases {
