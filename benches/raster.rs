@@ -3,17 +3,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{Mat4, Vec3};
 use std::hint::black_box;
-use vislab::bench::random_triangles;
+use vislab::bench::{random_triangles, RANDOM};
 use vislab::scenes::{self, Scale};
 use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
 
 fn random(c: &mut Criterion) {
-    for (name, legs, f2b) in [
-        ("random10_b2f", 10.0, false),
-        ("random10_f2b", 10.0, true),
-        ("random50_b2f", 50.0, false),
-        ("random50_f2b", 50.0, true),
-    ] {
+    for (name, legs, f2b) in RANDOM {
         let mesh = random_triangles(100_000, legs, f2b);
         let mut r = Rasterizer::new(1920, 1080, Channels::default());
         c.bench_function(name, |b| {

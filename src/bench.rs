@@ -37,22 +37,39 @@ pub fn thread_pool(n: usize) -> crate::Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| crate::Error::new("--threads", e.to_string()))
 }
 
-/// The workloads of `vislab bench raster`, in the order they run.
-pub const WORKLOADS: [&str; 7] =
-    ["random10_b2f", "random10_f2b", "random50_b2f", "random50_f2b", "city_frame", "query_hiz_reject", "query_partial"];
+/// The random-triangle workloads: name, leg length in pixels, front to back (also the
+/// criterion benches').
+pub const RANDOM: [(&str, f32, bool); 4] = [
+    ("random10_b2f", 10.0, false),
+    ("random10_f2b", 10.0, true),
+    ("random50_b2f", 50.0, false),
+    ("random50_f2b", 50.0, true),
+];
+
+/// The box-query workloads: name, and whether the buffer is fully covered.
+const QUERIES: [(&str, bool); 2] = [("query_hiz_reject", true), ("query_partial", false)];
+
+/// The city frame's workload.
+const CITY: &str = "city_frame";
+
+/// The names of all workloads, in the order they run.
+fn workload_names() -> impl Iterator<Item = &'static str> {
+    RANDOM.iter().map(|w| w.0).chain([CITY]).chain(QUERIES.iter().map(|w| w.0))
+}
 
 /// Runs the workloads whose name contains `only` on each thread count, drawing with the
 /// block kernels `k`, and returns the JSON report.
 pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value> {
-    if !WORKLOADS.iter().any(|w| w.contains(only)) {
+    if !workload_names().any(|w| w.contains(only)) {
+        let names: Vec<_> = workload_names().collect();
         return Err(crate::Error::new(
             format!("--only {only}"),
-            format!("no workload's name contains it (workloads: {})", WORKLOADS.join(", ")),
+            format!("no workload's name contains it (workloads: {})", names.join(", ")),
         ));
     }
     let pools = threads.iter().map(|&n| Ok((n, thread_pool(n)?))).collect::<crate::Result<Vec<_>>>()?;
     // Only for the city frame: generating the city takes longer than the other workloads.
-    let city = if "city_frame".contains(only) {
+    let city = if CITY.contains(only) {
         let city = scenes::load("city", Scale::Default, 1)?;
         let camera = city.path("city/street")?.camera(0);
         Some((city, camera))
@@ -62,13 +79,7 @@ pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value>
     let mut workloads = vec![];
     for (n, pool) in pools {
         pool.install(|| {
-            let random = [
-                ("random10_b2f", 10.0, false),
-                ("random10_f2b", 10.0, true),
-                ("random50_b2f", 50.0, false),
-                ("random50_f2b", 50.0, true),
-            ];
-            for (name, legs, front_to_back) in random.into_iter().filter(|w| w.0.contains(only)) {
+            for (name, legs, front_to_back) in RANDOM.into_iter().filter(|w| w.0.contains(only)) {
                 let mesh = random_triangles(100_000, legs, front_to_back);
                 let mut r = rasterizer(1920, 1080, Channels::default(), k);
                 let (secs, fragments) = median(|| {
@@ -91,17 +102,9 @@ pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value>
                     r.stats().fragments
                 });
                 let tris = city.scene.triangle_count() as f64;
-                workloads.push(entry(
-                    "city_frame",
-                    n,
-                    Some(1e-6 * tris / secs),
-                    Some(1e-9 * fragments as f64 / secs),
-                    None,
-                ));
+                workloads.push(entry(CITY, n, Some(1e-6 * tris / secs), Some(1e-9 * fragments as f64 / secs), None));
             }
-            for (name, covered) in
-                [("query_hiz_reject", true), ("query_partial", false)].into_iter().filter(|w| w.0.contains(only))
-            {
+            for (name, covered) in QUERIES.into_iter().filter(|w| w.0.contains(only)) {
                 let ns = query_workload(covered, k);
                 workloads.push(entry(name, n, None, None, Some(ns)));
             }
