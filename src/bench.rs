@@ -204,16 +204,23 @@ fn queries_once(r: &mut Rasterizer, cam: &Camera, aspect: f32, wall: &Mesh, boxe
 
 /// The CPU model and core count, from /proc/cpuinfo where there is one.
 fn machine() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|m| m.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    format!("{model}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+    let cpu = std::fs::read_to_string("/proc/cpuinfo").map_or_else(|_| "unknown CPU".into(), |s| describe_cpu(&s));
+    format!("{cpu}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// The CPU's name from `/proc/cpuinfo`, with its family and model numbers: CPUs of one
+/// name ("AMD EPYC" in a virtual machine) span generations whose vector units differ
+/// (Zen 1 splits each AVX2 operation in two, Zen 3 does not), so figures are comparable
+/// only where these match.
+fn describe_cpu(cpuinfo: &str) -> String {
+    let field = |name: &str| {
+        cpuinfo.lines().find_map(|l| l.split_once(':').filter(|(k, _)| k.trim() == name).map(|(_, v)| v.trim()))
+    };
+    let name = field("model name").unwrap_or("unknown CPU");
+    match (field("cpu family"), field("model")) {
+        (Some(family), Some(model)) => format!("{name} (family {family}, model {model})"),
+        _ => name.to_string(),
+    }
 }
 
 /// `vislab bench device`: the simulated device's own bookkeeping on a default city frame
@@ -257,4 +264,17 @@ pub fn device() -> crate::Result<Value> {
         "device_ms": device_s * 1e3,
         "overhead_percent": 100.0 * (device_s - raster_s) / raster_s,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cpu_is_named_with_its_family_and_model() {
+        let info = "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 23\nmodel\t\t: 1\nmodel name\t: AMD EPYC\nstepping\t: 2\n";
+        assert_eq!(describe_cpu(info), "AMD EPYC (family 23, model 1)");
+        assert_eq!(describe_cpu("model name : Some CPU\n"), "Some CPU");
+        assert_eq!(describe_cpu(""), "unknown CPU");
+    }
 }
