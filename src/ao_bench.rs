@@ -78,6 +78,7 @@ pub fn ao(k2: u32) -> crate::Result<Value> {
         }));
     }
     Ok(json!({
+        "machine": crate::bench::machine(),
         "scene": "cathedral",
         "frame": frame,
         "threads": rayon::current_num_threads(),

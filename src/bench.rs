@@ -203,7 +203,7 @@ fn queries_once(r: &mut Rasterizer, cam: &Camera, aspect: f32, wall: &Mesh, boxe
 }
 
 /// The CPU model and core count, from /proc/cpuinfo where there is one.
-fn machine() -> String {
+pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo").map_or_else(|_| "unknown CPU".into(), |s| describe_cpu(&s));
     format!("{cpu}, {} cores", std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
