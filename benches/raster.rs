@@ -3,7 +3,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{Mat4, Vec3};
 use std::hint::black_box;
-use vislab::bench::{random_triangles, RANDOM};
+use vislab::bench::{random_triangles, CITY, RANDOM};
 use vislab::scenes::{self, Scale};
 use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
 
@@ -25,9 +25,7 @@ fn city_frame(c: &mut Criterion) {
     let city = scenes::load("city", Scale::Default, 1).expect("city");
     let cam = city.path("city/street").expect("path").camera(0);
     let mut r = Rasterizer::new(1024, 768, Channels { ids: true, gbuffer: false });
-    c.bench_function("city_frame", |b| {
-        b.iter(|| black_box(vislab::render::render_all(&mut r, &city, &cam, 0).depth.len()))
-    });
+    c.bench_function(CITY, |b| b.iter(|| black_box(vislab::render::render_all(&mut r, &city, &cam, 0).depth.len())));
 }
 
 fn queries(c: &mut Criterion) {

@@ -49,8 +49,8 @@ pub const RANDOM: [(&str, f32, bool); 4] = [
 /// The box-query workloads: name, and whether the buffer is fully covered.
 const QUERIES: [(&str, bool); 2] = [("query_hiz_reject", true), ("query_partial", false)];
 
-/// The city frame's workload.
-const CITY: &str = "city_frame";
+/// The city frame's workload (also the criterion benches').
+pub const CITY: &str = "city_frame";
 
 /// The names of all workloads, in the order they run.
 fn workload_names() -> impl Iterator<Item = &'static str> {
