@@ -9,8 +9,12 @@
 //! - [`span`]: the branch-free row kernels (AVX2 build and scalar twin);
 //! - [`block`]: eight-pixel group kernels for small triangles (AVX2 and scalar twin);
 //! - [`hiz`]: a tile's depth bounds for hierarchical z (AVX2 and scalar twin);
-//! - [`rasterizer`]: binning into tiles, parallel in-order tile execution, hierarchical
-//!   z, depth / id / G-buffer draws and exact occlusion-query counts;
+//! - [`rasterizer`]: the recorded stream of draws and queries, flushed over the tiles
+//!   in parallel, and the frame's buffers;
+//! - `draw_call`: a draw call's vertices transformed, its triangles clipped, set up and
+//!   binned into tiles;
+//! - `tile`: one tile's in-order run of its bin: hierarchical z, depth / id / G-buffer
+//!   draws and exact occlusion-query counts;
 //! - [`images`]: PNG and EXR output;
 //! - [`device`]: the device interface and the simulated device (virtual CPU and GPU
 //!   clocks, query latency, state-change costs).
@@ -20,6 +24,7 @@ pub mod block;
 pub mod camera;
 pub mod clip;
 pub mod device;
+mod draw_call;
 pub mod halton;
 pub mod hiz;
 pub mod images;
@@ -30,6 +35,7 @@ pub mod setup_batch;
 pub mod span;
 #[cfg(test)]
 mod test_rng;
+mod tile;
 
 pub use aabb::Aabb;
 pub use camera::{Camera, Containment, Frustum};
