@@ -1,11 +1,11 @@
 //! The rasterizer kernels of `vislab bench raster` under criterion.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 use std::hint::black_box;
-use vislab::bench::{random_triangles, CITY, RANDOM};
+use vislab::bench::{random_triangles, QueryScene, CITY, QUERIES, QUERY_SCREEN, RANDOM};
 use vislab::scenes::{self, Scale};
-use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
+use vislab_raster::{Channels, Rasterizer};
 
 fn random(c: &mut Criterion) {
     for (name, legs, f2b) in RANDOM {
@@ -29,39 +29,25 @@ fn city_frame(c: &mut Criterion) {
 }
 
 fn queries(c: &mut Criterion) {
-    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
-    let wall = Mesh {
-        positions: vec![
-            Vec3::new(-100.0, -100.0, -2.0),
-            Vec3::new(100.0, -100.0, -2.0),
-            Vec3::new(100.0, 100.0, -2.0),
-            Vec3::new(-100.0, 100.0, -2.0),
-        ],
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-    };
-    let hidden = Aabb::new(Vec3::new(-0.2, -0.1, -10.5), Vec3::new(0.2, 0.1, -9.5));
-    let mut r = Rasterizer::new(1920, 1080, Channels::default());
-    // Time only the queries; the frame is reset every 1,000 so its arenas stay small.
-    c.bench_function("query_hiz_reject", |b| {
-        b.iter_custom(|iters| {
-            let mut total = std::time::Duration::ZERO;
-            let mut left = iters;
-            while left > 0 {
-                let batch = left.min(1000);
-                r.begin_frame(cam.view(), cam.projection(16.0 / 9.0));
-                r.draw(&wall, &Mat4::IDENTITY, None, 0, 0, false);
-                r.flush();
-                let t = std::time::Instant::now();
-                for _ in 0..batch {
-                    let q = r.query(&[hidden], QueryMode::Count);
-                    black_box(r.result(q));
+    let (w, h) = QUERY_SCREEN;
+    let mut r = Rasterizer::new(w, h, Channels::default());
+    for (name, covered) in QUERIES {
+        let scene = QueryScene::new(covered);
+        // One iteration is one query; each pass starts a frame and queries up to all the
+        // workload's boxes, as `vislab bench raster` does.
+        c.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = std::time::Duration::ZERO;
+                let mut left = iters as usize;
+                while left > 0 {
+                    let batch = left.min(scene.boxes.len());
+                    total += scene.time_queries(&mut r, &scene.boxes[..batch]);
+                    left -= batch;
                 }
-                total += t.elapsed();
-                left -= batch;
-            }
-            total
-        })
-    });
+                total
+            })
+        });
+    }
 }
 
 criterion_group! {

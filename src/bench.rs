@@ -4,7 +4,7 @@
 use crate::scenes::{self, Scale};
 use glam::{Mat4, Vec3};
 use serde_json::{json, Value};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use vislab_raster::block::Kernels;
 use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
 
@@ -46,8 +46,9 @@ pub const RANDOM: [(&str, f32, bool); 4] = [
     ("random50_f2b", 50.0, true),
 ];
 
-/// The box-query workloads: name, and whether the buffer is fully covered.
-const QUERIES: [(&str, bool); 2] = [("query_hiz_reject", true), ("query_partial", false)];
+/// The box-query workloads: name, and whether the buffer is fully covered (also the
+/// criterion benches').
+pub const QUERIES: [(&str, bool); 2] = [("query_hiz_reject", true), ("query_partial", false)];
 
 /// The city frame's workload (also the criterion benches').
 pub const CITY: &str = "city_frame";
@@ -159,47 +160,72 @@ pub fn random_triangles(n: usize, legs: f32, front_to_back: bool) -> Mesh {
     }
 }
 
-/// Nanoseconds per 96×54-pixel box query at 1920×1080: behind a full-screen occluder
-/// (`covered`, rejected by hierarchical z), or over a buffer whose left half is covered.
-fn query_workload(covered: bool, k: Kernels) -> f64 {
-    let (w, h) = (1920u32, 1080u32);
-    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
-    let aspect = w as f32 / h as f32;
-    let pixel = 2.0 * 10.0 * (0.5f32).tan() / h as f32; // world size of a pixel at distance 10
-    let occluder_right = if covered { 100.0 } else { 0.0 };
-    let wall = Mesh {
-        positions: vec![
-            Vec3::new(-100.0, -100.0, -2.0),
-            Vec3::new(occluder_right, -100.0, -2.0),
-            Vec3::new(occluder_right, 100.0, -2.0),
-            Vec3::new(-100.0, 100.0, -2.0),
-        ],
-        triangles: vec![[0, 1, 2], [0, 2, 3]],
-    };
-    let mut rng = crate::rng::Rng::new(7);
-    let boxes: Vec<Aabb> = (0..2000)
-        .map(|_| {
-            let c = Vec3::new(rng.range(-8.0, 8.0), rng.range(-4.0, 4.0), -10.0);
-            let e = Vec3::new(48.0 * pixel, 27.0 * pixel, 0.5);
-            Aabb::new(c - e, c + e)
-        })
-        .collect();
-    let mut r = rasterizer(w, h, Channels::default(), k);
-    let mut times: Vec<f64> = (0..=RUNS).map(|_| queries_once(&mut r, &cam, aspect, &wall, &boxes)).skip(1).collect();
-    times.sort_by(f64::total_cmp);
-    times[RUNS / 2]
+/// A query workload's scene at 1920×1080: an occluder over the whole screen (`covered`,
+/// so hierarchical z rejects every box) or over its left half, and 2,000 boxes of 96×54
+/// pixels behind it.
+pub struct QueryScene {
+    camera: Camera,
+    wall: Mesh,
+    pub boxes: Vec<Aabb>,
 }
 
-/// Draws the occluder, then times issuing and resolving one query per box: ns per query.
-fn queries_once(r: &mut Rasterizer, cam: &Camera, aspect: f32, wall: &Mesh, boxes: &[Aabb]) -> f64 {
-    r.begin_frame(cam.view(), cam.projection(aspect));
-    r.draw(wall, &Mat4::IDENTITY, None, 0, 0, false);
-    r.flush();
-    let t = Instant::now();
-    let ids: Vec<_> = boxes.iter().map(|b| r.query(std::slice::from_ref(b), QueryMode::Count)).collect();
-    let n: u64 = ids.iter().map(|&q| r.result(q)).sum();
-    std::hint::black_box(n);
-    t.elapsed().as_nanos() as f64 / boxes.len() as f64
+/// The screen the query workloads run on.
+pub const QUERY_SCREEN: (u32, u32) = (1920, 1080);
+
+impl QueryScene {
+    /// The scene of the workload with the buffer fully `covered` or half covered.
+    pub fn new(covered: bool) -> QueryScene {
+        let (_, h) = QUERY_SCREEN;
+        let camera = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
+        let pixel = 2.0 * 10.0 * (0.5f32).tan() / h as f32; // world size of a pixel at distance 10
+        let occluder_right = if covered { 100.0 } else { 0.0 };
+        let wall = Mesh {
+            positions: vec![
+                Vec3::new(-100.0, -100.0, -2.0),
+                Vec3::new(occluder_right, -100.0, -2.0),
+                Vec3::new(occluder_right, 100.0, -2.0),
+                Vec3::new(-100.0, 100.0, -2.0),
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let mut rng = crate::rng::Rng::new(7);
+        let boxes = (0..2000)
+            .map(|_| {
+                let c = Vec3::new(rng.range(-8.0, 8.0), rng.range(-4.0, 4.0), -10.0);
+                let e = Vec3::new(48.0 * pixel, 27.0 * pixel, 0.5);
+                Aabb::new(c - e, c + e)
+            })
+            .collect();
+        QueryScene { camera, wall, boxes }
+    }
+
+    /// Starts a frame on `r` (of [`QUERY_SCREEN`]'s size) and draws the occluder, then
+    /// issues one query per box of `boxes` and resolves them: the time of the queries alone.
+    pub fn time_queries(&self, r: &mut Rasterizer, boxes: &[Aabb]) -> Duration {
+        let (w, h) = QUERY_SCREEN;
+        r.begin_frame(self.camera.view(), self.camera.projection(w as f32 / h as f32));
+        r.draw(&self.wall, &Mat4::IDENTITY, None, 0, 0, false);
+        r.flush();
+        let t = Instant::now();
+        let ids: Vec<_> = boxes.iter().map(|b| r.query(std::slice::from_ref(b), QueryMode::Count)).collect();
+        let n: u64 = ids.iter().map(|&q| r.result(q)).sum();
+        std::hint::black_box(n);
+        t.elapsed()
+    }
+}
+
+/// Nanoseconds per box query of the workload, the median of [`RUNS`] passes over its
+/// boxes.
+fn query_workload(covered: bool, k: Kernels) -> f64 {
+    let scene = QueryScene::new(covered);
+    let (w, h) = QUERY_SCREEN;
+    let mut r = rasterizer(w, h, Channels::default(), k);
+    let mut times: Vec<f64> = (0..=RUNS)
+        .map(|_| scene.time_queries(&mut r, &scene.boxes).as_nanos() as f64 / scene.boxes.len() as f64)
+        .skip(1)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[RUNS / 2]
 }
 
 /// The CPU model and core count, from /proc/cpuinfo where there is one.
