@@ -221,13 +221,27 @@ mod avx2 {
     ) -> SpanCount {
         // One loop with ids and one without: no test of the id buffer in every group.
         match ids {
-            Some((ids, id)) => depth_walk::<true>(b, depth.as_mut_ptr(), stride, ids.as_mut_ptr(), id),
-            None => depth_walk::<false>(b, depth.as_mut_ptr(), stride, std::ptr::null_mut(), 0),
+            Some((ids, id)) => depth_walk::<true, true>(b, depth.as_mut_ptr(), stride, ids.as_mut_ptr(), id),
+            None => depth_walk::<false, true>(b, depth.as_mut_ptr(), stride, std::ptr::null_mut(), 0),
         }
     }
 
+    /// [`depth_block`] without the depth test: every covered sample is written (the old
+    /// values are still read, for the blend: a masked store is slow on AMD's Zen 3).
+    ///
+    /// # Safety
+    /// As for [`depth_block`].
+    #[target_feature(enable = "avx2,popcnt")]
+    pub unsafe fn fill_block(b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+        match ids {
+            Some((ids, id)) => depth_walk::<true, false>(b, depth.as_mut_ptr(), stride, ids.as_mut_ptr(), id),
+            None => depth_walk::<false, false>(b, depth.as_mut_ptr(), stride, std::ptr::null_mut(), 0),
+        }
+    }
+
+    /// With `TEST` off, every covered sample passes.
     #[inline(always)]
-    unsafe fn depth_walk<const IDS: bool>(
+    unsafe fn depth_walk<const IDS: bool, const TEST: bool>(
         b: &Block,
         depth: *mut f32,
         stride: usize,
@@ -251,7 +265,7 @@ mod avx2 {
         }
         // SAFETY: the first `groups` entries were written just above (at most MAX_GROUPS).
         let ax = std::slice::from_raw_parts(ax.as_ptr().cast::<[__m256d; 2]>(), b.groups);
-        let mut w = Writer::<IDS> {
+        let mut w = Writer::<IDS, TEST> {
             dy: l.dy,
             depth,
             stride,
@@ -320,7 +334,7 @@ mod avx2 {
             }
         }
         let (covered, passed) = sums(w.inside, w.passed);
-        SpanCount { covered, passed }
+        SpanCount { covered, passed: if TEST { passed } else { covered } }
     }
 
     /// Blocks taller than this are walked only over the rows each group can reach (see
@@ -367,8 +381,9 @@ mod avx2 {
     }
 
     /// The depth kernel's state: buffers, the edge steps per row and per-lane counts;
-    /// with `IDS`, the id buffer is written too.
-    struct Writer<const IDS: bool> {
+    /// with `IDS`, the id buffer is written too; without `TEST`, no depth test (and no
+    /// count of passing samples: all covered ones pass).
+    struct Writer<const IDS: bool, const TEST: bool> {
         dy: [__m256i; 3],
         depth: *mut f32,
         stride: usize,
@@ -379,7 +394,7 @@ mod avx2 {
         passed: __m256i,
     }
 
-    impl<const IDS: bool> Writer<IDS> {
+    impl<const IDS: bool, const TEST: bool> Writer<IDS, TEST> {
         /// One group on consecutive rows from buffer index `i`, with x terms `a`, edge
         /// values `e` on the first row and the rows' y terms `rz`.
         #[inline]
@@ -410,14 +425,20 @@ mod avx2 {
             let z = _mm256_set_m128(hi, lo);
             let p = self.depth.add(i);
             let old = load!(p);
-            let pass = _mm256_and_ps(_mm256_castsi256_ps(inside), _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+            let pass = if TEST {
+                _mm256_and_ps(_mm256_castsi256_ps(inside), _mm256_cmp_ps(z, old, _CMP_LT_OQ))
+            } else {
+                _mm256_castsi256_ps(inside)
+            };
             _mm256_storeu_ps(p, _mm256_blendv_ps(old, z, pass));
             if IDS {
                 let q = self.ids.add(i).cast::<f32>();
                 _mm256_storeu_ps(q, _mm256_blendv_ps(load!(q), self.id, pass));
             }
             self.inside = _mm256_sub_epi32(self.inside, inside);
-            self.passed = _mm256_sub_epi32(self.passed, _mm256_castps_si256(pass));
+            if TEST {
+                self.passed = _mm256_sub_epi32(self.passed, _mm256_castps_si256(pass));
+            }
         }
     }
 
@@ -644,7 +665,8 @@ impl Kernels {
 
     /// Writes every covered sample of the block: for a block the caller knows lies in
     /// front of every depth it covers, where the result is that of
-    /// [`Kernels::depth_block`] without reading the depth buffer.
+    /// [`Kernels::depth_block`] without its depth test (and, with AVX-512's masked
+    /// stores, without reading the depth buffer).
     ///
     /// # Panics
     /// As [`Kernels::depth_block`].
@@ -657,19 +679,20 @@ impl Kernels {
                 // SAFETY: detection found the features; the lengths were checked above.
                 unsafe { avx512::fill_block(b, depth, stride, ids) }
             }
-            // Without mask registers the depth-tested kernel is as fast, and the same here.
-            _ => self.depth_block(b, depth, stride, ids),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => {
+                assert_fits(b, stride, depth, &ids);
+                // SAFETY: detection found the features; the lengths were checked above.
+                unsafe { avx2::fill_block(b, depth, stride, ids) }
+            }
+            Isa::Scalar => self.depth_block(b, depth, stride, ids),
         }
     }
 
     /// Whether the fill kernel is faster than the depth-tested one (else a caller need
     /// not find out whether a block lies in front).
     pub fn fills_faster(self) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if self.0 == Isa::Avx512 {
-            return true;
-        }
-        false
+        self.0 != Isa::Scalar
     }
 
     /// Counts the block's covered samples and those passing the depth test; with `any`,
@@ -752,6 +775,11 @@ mod tests {
             let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
             assert_eq!(depth_block_scalar(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "case {case}");
             assert_eq!((&f, &i_f), (&sf, &isf), "fill twin against depth twin, case {case}");
+            // Behind the block everywhere (|z| < 5 here), each sample its own value: a fill
+            // keeps the samples it does not cover.
+            let behind: Vec<f32> = base.iter().map(|v| v + 100.0).collect();
+            let (mut sb, mut isb) = (behind.clone(), vec![7u32; base.len()]);
+            let rb = depth_block_scalar(&b, &mut sb, stride, Some((&mut isb, 3)));
             // Every set of kernels this CPU runs, each on its own (detection alone would
             // leave the AVX2 kernels untested on an AVX-512 CPU).
             for k in Kernels::available() {
@@ -767,6 +795,12 @@ mod tests {
                 let (mut f, mut i_f) = (far.clone(), vec![7u32; base.len()]);
                 assert_eq!(k.fill_block(&b, &mut f, stride, Some((&mut i_f, 3))), filled, "{k:?}, case {case}");
                 assert_eq!((&f, &i_f), (&sf, &isf), "{k:?} fill, case {case}");
+                let (mut f, mut i_f) = (behind.clone(), vec![7u32; base.len()]);
+                assert_eq!(k.fill_block(&b, &mut f, stride, Some((&mut i_f, 3))), rb, "{k:?} behind, case {case}");
+                assert_eq!((&f, &i_f), (&sb, &isb), "{k:?} fill behind, case {case}");
+                let mut f = behind.clone();
+                assert_eq!(k.fill_block(&b, &mut f, stride, None), rb, "{k:?} behind without ids, case {case}");
+                assert_eq!(&f, &sb, "{k:?} fill behind without ids, case {case}");
                 for any in [false, true] {
                     assert_eq!(
                         k.count_block(&b, &base, stride, any),
