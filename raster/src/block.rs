@@ -672,20 +672,15 @@ impl Kernels {
     /// As [`Kernels::depth_block`].
     #[inline(always)]
     pub fn fill_block(self, b: &Block, depth: &mut [f32], stride: usize, ids: Option<(&mut [u32], u32)>) -> SpanCount {
+        assert_fits(b, stride, depth, &ids);
         match self.0 {
+            // SAFETY: detection found the features; the lengths were checked above.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => {
-                assert_fits(b, stride, depth, &ids);
-                // SAFETY: detection found the features; the lengths were checked above.
-                unsafe { avx512::fill_block(b, depth, stride, ids) }
-            }
+            Isa::Avx512 => unsafe { avx512::fill_block(b, depth, stride, ids) },
+            // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => {
-                assert_fits(b, stride, depth, &ids);
-                // SAFETY: detection found the features; the lengths were checked above.
-                unsafe { avx2::fill_block(b, depth, stride, ids) }
-            }
-            Isa::Scalar => self.depth_block(b, depth, stride, ids),
+            Isa::Avx2 => unsafe { avx2::fill_block(b, depth, stride, ids) },
+            Isa::Scalar => fill_block_scalar(b, depth, stride, ids),
         }
     }
 
