@@ -684,12 +684,6 @@ impl Kernels {
         }
     }
 
-    /// Whether the fill kernel is faster than the depth-tested one (else a caller need
-    /// not find out whether a block lies in front).
-    pub fn fills_faster(self) -> bool {
-        self.0 != Isa::Scalar
-    }
-
     /// Counts the block's covered samples and those passing the depth test; with `any`,
     /// stops after the first row with a passing sample.
     ///

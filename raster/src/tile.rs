@@ -262,7 +262,7 @@ impl Tile {
             let ids = ids.then(|| (&mut self.ids[start..], t.object));
             let (near, far) = t.z.range_over([x0, y0, x1, y1]);
             let k = work.kernels;
-            let c = if k.fills_faster() && (far as f32) < self.z_low {
+            let c = if (far as f32) < self.z_low {
                 k.fill_block(&b, depth, stride, ids)
             } else {
                 k.depth_block(&b, depth, stride, ids)
