@@ -1,6 +1,7 @@
 //! Eight pixels per step: edge values in i32 lanes (the sign bit of their OR marks
 //! samples outside), depth in two f64 halves rounded to f32, blended into the depth
 //! (and id) buffer under the combined mask.
+
 use super::*;
 use std::arch::asm;
 use std::arch::x86_64::*;

@@ -2,6 +2,7 @@
 //! masks are compares into mask registers and the writes are masked stores, so a
 //! group costs the same whether it is empty, partly or fully covered (no branch per
 //! group, which the edges of a triangle make unpredictable).
+
 use super::*;
 use std::arch::x86_64::*;
 
