@@ -336,6 +336,9 @@ pub unsafe fn cover_block(b: &Block, any: bool) -> SpanCount {
 
 #[inline(always)]
 unsafe fn count<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+    if !any && b.rows > TALL {
+        return count_columns::<DEPTH>(b, depth, stride);
+    }
     let c = std::cell::Cell::new(SpanCount::default());
     walk(
         b,
@@ -354,6 +357,40 @@ unsafe fn count<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any:
         || any && c.get().passed > 0,
     );
     c.get()
+}
+
+/// [`count`] of a tall block without the early-out: column by column over the rows each
+/// group can reach ([`column_rows`]), as the drawing kernels walk it. The groups it skips
+/// have no sample inside, so the counts are the row walk's.
+#[inline(always)]
+unsafe fn count_columns<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize) -> SpanCount {
+    let l = lanes(b);
+    let (lo, hi) = column_rows(b);
+    let (mut covered, mut passed) = (0u32, 0u32);
+    let (mut e, mut x) = (l.row_e, l.x0);
+    for g in 0..b.groups {
+        let (lo, hi) = (lo[g] as usize, hi[g] as usize);
+        let mut f = e;
+        for (f, &d) in f.iter_mut().zip(&l.dy) {
+            *f = _mm256_add_epi32(*f, _mm256_mullo_epi32(_mm256_set1_epi32(lo as i32), d));
+        }
+        for r in lo..hi {
+            // Without the depth test, the depths are never used (and not computed).
+            let row = if DEPTH { _mm256_set1_pd(b.z.row(b.py + r as i32)) } else { _mm256_setzero_pd() };
+            let (outside, z) = group(&f, &x, l.slope, row);
+            covered += (!_mm256_movemask_ps(outside) & 0xff).count_ones();
+            if DEPTH {
+                let old = _mm256_loadu_ps(depth.as_ptr().add(r * stride + GROUP * g));
+                let pass = _mm256_andnot_ps(outside, _mm256_cmp_ps(z, old, _CMP_LT_OQ));
+                passed += (_mm256_movemask_ps(pass) as u32).count_ones();
+            }
+            for (f, &d) in f.iter_mut().zip(&l.dy) {
+                *f = _mm256_add_epi32(*f, d);
+            }
+        }
+        advance(&mut e, &mut x, &l);
+    }
+    SpanCount { covered, passed: if DEPTH { passed } else { covered } }
 }
 
 /// The block's groups row by row: `visit(row, group, outside lanes, depths)`;
