@@ -336,6 +336,7 @@ pub unsafe fn cover_block(b: &Block, any: bool) -> SpanCount {
 
 #[inline(always)]
 unsafe fn count<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
+    // With `any` the walk stops after a row, as the scalar twin's: rows first, then.
     if !any && b.rows > TALL {
         return count_columns::<DEPTH>(b, depth, stride);
     }
