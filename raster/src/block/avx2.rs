@@ -45,6 +45,16 @@ pub(super) unsafe fn next_row(l: &mut Lanes) {
     }
 }
 
+/// Edge values `e` moved `rows` rows down (`dy` a row).
+#[inline(always)]
+unsafe fn down(e: &[__m256i; 3], dy: &[__m256i; 3], rows: usize) -> [__m256i; 3] {
+    let mut v = *e;
+    for (v, &d) in v.iter_mut().zip(dy) {
+        *v = _mm256_add_epi32(*v, _mm256_mullo_epi32(_mm256_set1_epi32(rows as i32), d));
+    }
+    v
+}
+
 /// All-ones lanes for samples outside the triangle, and the group's depths.
 #[inline(always)]
 unsafe fn group(e: &[__m256i; 3], x: &[__m256d; 2], slope: __m256d, row: __m256d) -> (__m256, __m256) {
@@ -149,11 +159,7 @@ unsafe fn depth_walk<const IDS: bool, const TEST: bool>(
         for (g, a) in ax.iter().enumerate() {
             let (lo, hi) = (lo[g] as usize, hi[g] as usize);
             if lo < hi {
-                let mut first = e;
-                for (f, &d) in first.iter_mut().zip(&l.dy) {
-                    *f = _mm256_add_epi32(*f, _mm256_mullo_epi32(_mm256_set1_epi32(lo as i32), d));
-                }
-                w.column(a, lo * stride + GROUP * g, first, &rz[lo..hi]);
+                w.column(a, lo * stride + GROUP * g, down(&e, &l.dy, lo), &rz[lo..hi]);
             }
             for (e, &s) in e.iter_mut().zip(&l.step) {
                 *e = _mm256_add_epi32(*e, s);
@@ -336,7 +342,8 @@ pub unsafe fn cover_block(b: &Block, any: bool) -> SpanCount {
 
 #[inline(always)]
 unsafe fn count<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usize, any: bool) -> SpanCount {
-    // With `any` the walk stops after a row, as the scalar twin's: rows first, then.
+    // With `any` the walk stops after the first row with a passing sample, as the
+    // scalar twin's does, so it goes row by row.
     if !any && b.rows > TALL {
         return count_columns::<DEPTH>(b, depth, stride);
     }
@@ -371,10 +378,7 @@ unsafe fn count_columns<const DEPTH: bool>(b: &Block, depth: &[f32], stride: usi
     let (mut e, mut x) = (l.row_e, l.x0);
     for g in 0..b.groups {
         let (lo, hi) = (lo[g] as usize, hi[g] as usize);
-        let mut f = e;
-        for (f, &d) in f.iter_mut().zip(&l.dy) {
-            *f = _mm256_add_epi32(*f, _mm256_mullo_epi32(_mm256_set1_epi32(lo as i32), d));
-        }
+        let mut f = down(&e, &l.dy, lo);
         for r in lo..hi {
             // Without the depth test, the depths are never used (and not computed).
             let row = if DEPTH { _mm256_set1_pd(b.z.row(b.py + r as i32)) } else { _mm256_setzero_pd() };
