@@ -1,5 +1,6 @@
 //! `vislab bench raster`: fixed rasterizer workloads, timed with the wall clock (a
-//! benchmark, never a test). Each figure is the median of several runs.
+//! benchmark, never a test). Each figure is the median of several runs, the thread
+//! counts taking turns run by run.
 
 use crate::scenes::{self, Scale};
 use glam::{Mat4, Vec3};
@@ -8,7 +9,7 @@ use std::time::{Duration, Instant};
 use vislab_raster::block::Kernels;
 use vislab_raster::{Aabb, Camera, Channels, Mesh, QueryMode, Rasterizer};
 
-const RUNS: usize = 5;
+const RUNS: usize = 11;
 
 /// The block kernels named by `--kernels`, or the fastest this CPU runs.
 pub fn block_kernels(name: Option<&str>) -> crate::Result<Kernels> {
@@ -69,48 +70,52 @@ pub fn raster(threads: &[usize], only: &str, k: Kernels) -> crate::Result<Value>
         ));
     }
     let pools = threads.iter().map(|&n| Ok((n, thread_pool(n)?))).collect::<crate::Result<Vec<_>>>()?;
-    // Only for the city frame: generating the city takes longer than the other workloads.
-    let city = if CITY.contains(only) {
-        let city = scenes::load("city", Scale::Default, 1)?;
-        let camera = city.path("city/street")?.camera(0);
-        Some((city, camera))
-    } else {
-        None
+    // Each pool's entries, in the order the workloads run.
+    let mut entries: Vec<Vec<Value>> = vec![vec![]; pools.len()];
+    let mut add = |runs: Vec<(f64, u64)>, entry: &dyn Fn(usize, f64, u64) -> Value| {
+        for (((n, _), out), (secs, count)) in pools.iter().zip(&mut entries).zip(runs) {
+            out.push(entry(*n, secs, count));
+        }
     };
-    let mut workloads = vec![];
-    for (n, pool) in pools {
-        pool.install(|| {
-            for (name, legs, front_to_back) in RANDOM.into_iter().filter(|w| w.0.contains(only)) {
-                let mesh = random_triangles(100_000, legs, front_to_back);
-                let mut r = rasterizer(1920, 1080, Channels::default(), k);
-                let (secs, fragments) = median(|| {
-                    r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
-                    r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
-                    r.stats().fragments
-                });
-                workloads.push(entry(
-                    name,
-                    n,
-                    Some(1e-6 * 100_000.0 / secs),
-                    Some(1e-9 * fragments as f64 / secs),
-                    None,
-                ));
-            }
-            if let Some((city, cam)) = &city {
-                let mut r = rasterizer(1024, 768, Channels { ids: true, gbuffer: false }, k);
-                let (secs, fragments) = median(|| {
-                    crate::render::render_all(&mut r, city, cam, 0);
-                    r.stats().fragments
-                });
-                let tris = city.scene.triangle_count() as f64;
-                workloads.push(entry(CITY, n, Some(1e-6 * tris / secs), Some(1e-9 * fragments as f64 / secs), None));
-            }
-            for (name, covered) in QUERIES.into_iter().filter(|w| w.0.contains(only)) {
-                let ns = query_workload(covered, k);
-                workloads.push(entry(name, n, None, None, Some(ns)));
-            }
+    for (name, legs, front_to_back) in RANDOM.into_iter().filter(|w| w.0.contains(only)) {
+        let mesh = random_triangles(100_000, legs, front_to_back);
+        let mut r = rasterizer(1920, 1080, Channels::default(), k);
+        let runs = medians(&pools, || {
+            timed(|| {
+                r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
+                r.draw(&mesh, &Mat4::IDENTITY, None, 0, 0, false);
+                r.stats().fragments
+            })
+        });
+        add(runs, &|n, secs, fragments| {
+            entry(name, n, Some(1e-6 * 100_000.0 / secs), Some(1e-9 * fragments as f64 / secs), None)
         });
     }
+    // Only for the city frame: generating the city takes longer than the other workloads.
+    if CITY.contains(only) {
+        let city = scenes::load("city", Scale::Default, 1)?;
+        let cam = city.path("city/street")?.camera(0);
+        let mut r = rasterizer(1024, 768, Channels { ids: true, gbuffer: false }, k);
+        let runs = medians(&pools, || {
+            timed(|| {
+                crate::render::render_all(&mut r, &city, &cam, 0);
+                r.stats().fragments
+            })
+        });
+        let tris = city.scene.triangle_count() as f64;
+        add(runs, &|n, secs, fragments| {
+            entry(CITY, n, Some(1e-6 * tris / secs), Some(1e-9 * fragments as f64 / secs), None)
+        });
+    }
+    for (name, covered) in QUERIES.into_iter().filter(|w| w.0.contains(only)) {
+        let scene = QueryScene::new(covered);
+        let (w, h) = QUERY_SCREEN;
+        let mut r = rasterizer(w, h, Channels::default(), k);
+        let runs = medians(&pools, || (scene.time_queries(&mut r, &scene.boxes).as_secs_f64(), 0));
+        let per_query = 1e9 / scene.boxes.len() as f64;
+        add(runs, &|n, secs, _| entry(name, n, None, None, Some(secs * per_query)));
+    }
+    let workloads: Vec<Value> = entries.into_iter().flatten().collect();
     Ok(json!({"machine": format!("{}, block kernels {}", machine(), k.name()), "workloads": workloads}))
 }
 
@@ -124,19 +129,38 @@ fn entry(name: &str, threads: usize, mtri: Option<f64>, gpix: Option<f64>, ns: O
     json!({"name": name, "threads": threads, "mtri_per_s": mtri, "gpix_per_s": gpix, "ns_per_query": ns})
 }
 
-/// Median wall time in seconds of `RUNS` runs of `f` (after one warm-up), with the value
-/// `f` returned.
-fn median(mut f: impl FnMut() -> u64) -> (f64, u64) {
-    let mut v = f();
-    let mut times: Vec<f64> = (0..RUNS)
-        .map(|_| {
-            let t = Instant::now();
-            v = f();
-            t.elapsed().as_secs_f64()
+/// The time in seconds of `f`, with the count it returns.
+fn timed(f: impl FnOnce() -> u64) -> (f64, u64) {
+    let t = Instant::now();
+    let count = f();
+    (t.elapsed().as_secs_f64(), count)
+}
+
+/// Times `run` (which returns a time in seconds and a count) [`RUNS`] times on each pool,
+/// the pools taking turns, and returns each pool's median time with the count of its
+/// last run. Taking turns, a change in the machine's speed (a shared machine's moves
+/// between levels within seconds) falls on every thread count alike; each timed run
+/// comes right after an untimed one on the same pool, so no pool is timed on threads
+/// (and virtual CPUs) just woken from idling through another pool's run.
+fn medians(pools: &[(usize, rayon::ThreadPool)], mut run: impl FnMut() -> (f64, u64) + Send) -> Vec<(f64, u64)> {
+    let mut samples = vec![(Vec::with_capacity(RUNS), 0); pools.len()];
+    for _ in 0..RUNS {
+        for ((_, pool), (times, count)) in pools.iter().zip(&mut samples) {
+            let (secs, c) = pool.install(|| {
+                run();
+                run()
+            });
+            *count = c;
+            times.push(secs);
+        }
+    }
+    samples
+        .into_iter()
+        .map(|(mut times, count)| {
+            times.sort_by(f64::total_cmp);
+            (times[RUNS / 2], count)
         })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    (times[RUNS / 2], v)
+        .collect()
 }
 
 /// `n` triangles in NDC at 1920×1080 with two legs of `legs` pixels at right angles,
@@ -214,20 +238,6 @@ impl QueryScene {
     }
 }
 
-/// Nanoseconds per box query of the workload, the median of [`RUNS`] passes over its
-/// boxes.
-fn query_workload(covered: bool, k: Kernels) -> f64 {
-    let scene = QueryScene::new(covered);
-    let (w, h) = QUERY_SCREEN;
-    let mut r = rasterizer(w, h, Channels::default(), k);
-    let mut times: Vec<f64> = (0..=RUNS)
-        .map(|_| scene.time_queries(&mut r, &scene.boxes).as_nanos() as f64 / scene.boxes.len() as f64)
-        .skip(1)
-        .collect();
-    times.sort_by(f64::total_cmp);
-    times[RUNS / 2]
-}
-
 /// The CPU model and core count, from /proc/cpuinfo where there is one.
 pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo").map_or_else(|_| "unknown CPU".into(), |s| describe_cpu(&s));
@@ -295,6 +305,25 @@ pub fn device() -> crate::Result<Value> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn thread_counts_take_turns_and_each_gets_the_median_of_its_own_timed_runs() {
+        let pools: Vec<_> = [1, 2, 3].map(|n| (n, thread_pool(n).unwrap())).into();
+        let mut seen = vec![];
+        // Run k of a pool of n threads (counted from 0) takes 10n + k seconds: the timed
+        // ones are the odd k, each right after an untimed one on the same pool.
+        let runs = medians(&pools, || {
+            let n = rayon::current_num_threads();
+            seen.push(n);
+            let k = seen.iter().filter(|&&m| m == n).count() - 1;
+            (10.0 * n as f64 + k as f64, seen.len() as u64)
+        });
+        let turns: Vec<usize> = (0..RUNS).flat_map(|_| [1, 1, 2, 2, 3, 3]).collect();
+        assert_eq!(seen, turns);
+        let middle = RUNS as f64; // the odd k of 1..2·RUNS, their median
+        let last = seen.len() as u64;
+        assert_eq!(runs, [(10.0 + middle, last - 4), (20.0 + middle, last - 2), (30.0 + middle, last)]);
+    }
 
     #[test]
     fn the_cpu_is_named_with_its_family_and_model() {

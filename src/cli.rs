@@ -90,8 +90,8 @@ pub enum Command {
     Bench {
         /// Which benchmark: raster, device or ao.
         what: String,
-        /// Thread count, 1 to 1024 (raster: both 1 and 2 when not given; ao: 2; device: the
-        /// pool's).
+        /// Thread count, 1 to 1024 (raster: both 1 and 2 when not given, taking turns run
+        /// by run; ao: 2; device: the pool's).
         #[arg(long)]
         threads: Option<usize>,
         /// raster: run only the workloads whose name contains this text.

@@ -64,7 +64,7 @@ pub fn raster_section(out: &OutDir, quick: bool) -> Result<String> {
     let machine = v["machine"].as_str().unwrap_or("");
     Ok(format!(
         "<h2>The rasterizer on this machine</h2>\n<p>The exact tile rasterizer that plays the GPU in every experiment, timed with the wall clock on \
-{machine} (each figure the median of five runs; other load on the machine lowers them, and CPUs of one name differ: the README gives the figures of a Zen 3 and of a Zen 1, both sold as AMD EPYC, whose family and model numbers tell them apart). Raw figures: <a href=\"raster_bench.json\">raster_bench.json</a>. \
+{machine} (each figure the median of eleven runs, the two thread counts taking turns; other load on the machine lowers them, and CPUs of one name differ: the README gives the figures of a Zen 3 and of a Zen 1, both sold as AMD EPYC, whose family and model numbers tell them apart). Raw figures: <a href=\"raster_bench.json\">raster_bench.json</a>. \
 <code>vislab bench raster</code>{}</p>\n<table><tr><th>workload</th><th>what</th><th>1 thread</th><th>2 threads</th><th>target</th><th></th></tr>\n{rows}</table>\n",
         if quick { " (the quick report runs the queries only: <code>--only query</code>)" } else { "" }
     ))
