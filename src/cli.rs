@@ -147,9 +147,10 @@ pub enum Command {
         #[command(flatten)]
         output: OutArgs,
     },
-    /// Compare the golden images in golden/ with fresh renders; --bless rewrites them.
+    /// Compare the golden images and figures in golden/ (renders, and what the simulated device counts and clocks for every culling algorithm) with fresh runs; --bless rewrites them.
     Golden {
-        /// Rewrite the golden files from fresh renders (review the images before committing).
+        /// Rewrite the golden files (images and figures.json) from fresh runs (review them
+        /// before committing).
         #[arg(long)]
         bless: bool,
         /// Folder holding the golden files.
@@ -499,21 +500,28 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                         if c.passes() { "" } else { "  FAIL" }
                     );
                     if !c.passes() {
-                        failed.push(name);
+                        failed.push(format!("{name} (diff images in {})", dir.join("diff").display()));
                     }
+                }
+            }
+            let figures = dir.join(crate::golden_figures::FILE);
+            if bless {
+                crate::golden_figures::bless(&dir)?;
+                crate::say!("blessed {}", figures.display());
+            } else {
+                let moved = crate::golden_figures::compare(&dir)?;
+                for d in &moved {
+                    crate::say!("{}: golden {}, now {}  FAIL", d.figure, d.golden, d.now);
+                }
+                crate::say!("{}: {} of its figures differ", figures.display(), moved.len());
+                if !moved.is_empty() {
+                    failed.push(format!("{} ({} moved)", crate::golden_figures::FILE, moved.len()));
                 }
             }
             if failed.is_empty() {
                 Ok(())
             } else {
-                Err(Error::new(
-                    dir.display().to_string(),
-                    format!(
-                        "golden images differ: {} (diff images in {})",
-                        failed.join(", "),
-                        dir.join("diff").display()
-                    ),
-                ))
+                Err(Error::new(dir.display().to_string(), format!("golden files differ: {}", failed.join(", "))))
             }
         }
         Command::Report { out, quick, force } => crate::report::run_report(&OutDir::create(&out, force)?, quick),

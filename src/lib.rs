@@ -38,6 +38,7 @@ pub mod explain_viewcells;
 pub mod fidelity;
 pub mod gantt;
 pub mod golden;
+pub mod golden_figures;
 pub mod input;
 pub mod obj;
 pub mod profiles;

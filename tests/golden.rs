@@ -1,8 +1,9 @@
-//! Fresh renders match the golden images in golden/ (rewritten only by
-//! `vislab golden --bless`), and the comparison does catch a wrong image.
+//! Fresh renders match the golden images in golden/, and fresh culling runs its figures
+//! (both rewritten only by `vislab golden --bless`); the comparisons do catch a wrong
+//! image and a moved figure.
 
 use std::path::{Path, PathBuf};
-use vislab::golden;
+use vislab::{golden, golden_figures};
 
 #[test]
 fn renders_match_the_golden_images() {
@@ -47,4 +48,39 @@ fn golden_files_of_another_size_are_an_error_naming_the_file() {
         std::fs::write(view.join(file), blessed).unwrap();
     }
     assert!(golden::compare(&tmp, &tmp.join("diff"), "city", "city/street", 10).unwrap().passes());
+}
+
+#[test]
+fn culling_runs_match_the_golden_figures() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden");
+    // The reference itself holds what the culling tests assert of every run.
+    let text = std::fs::read_to_string(dir.join(golden_figures::FILE)).unwrap();
+    golden_figures::conservative(&serde_json::from_str(&text).unwrap()).unwrap();
+    let moved = golden_figures::compare(&dir).unwrap();
+    assert!(moved.is_empty(), "figures moved (`vislab golden` lists them): {moved:?}");
+}
+
+#[test]
+fn a_moved_or_missing_figure_is_named() {
+    let tmp = scratch("golden-figures");
+    golden_figures::bless(&tmp).unwrap();
+    let file = tmp.join(golden_figures::FILE);
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let chcpp = v["city/street"]["chcpp"].as_object_mut().unwrap();
+    let queries = chcpp["queries"].as_u64().unwrap();
+    chcpp["queries"] = (queries + 1).into();
+    let idle = chcpp.remove("gpu_idle_ms").unwrap();
+    std::fs::write(&file, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let moved = golden_figures::compare(&tmp).unwrap();
+    let named: Vec<_> = moved.iter().map(|d| (d.figure.as_str(), d.golden.clone(), d.now.clone())).collect();
+    assert_eq!(
+        named,
+        [
+            ("city/street/chcpp/queries", (queries + 1).into(), queries.into()),
+            ("city/street/chcpp/gpu_idle_ms", serde_json::Value::Null, idle),
+        ]
+    );
+    std::fs::remove_file(&file).unwrap();
+    let e = golden_figures::compare(&tmp).unwrap_err().to_string();
+    assert!(e.contains("figures.json"), "{e}");
 }

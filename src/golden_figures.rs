@@ -1,0 +1,180 @@
+//! Golden figures: what the simulated device counts and clocks for every culling
+//! algorithm over canonical walkthroughs at tiny scale, kept in `golden/figures.json`
+//! beside the golden images. Its clocks are virtual, so on one platform every run gives
+//! the same figures: a change to an algorithm, the cost model or the rasterizer that
+//! moves any of them shows here, figure by figure, before it shows in a report.
+//! `vislab golden --bless` rewrites them with the images — never done automatically.
+
+use crate::cull::{run, Algorithm, FrameRow, Setup};
+use crate::error::{Error, Result};
+use crate::scenes::{self, Scale};
+use serde_json::{json, Map, Value};
+use std::path::Path;
+use vislab_culling::HierarchyParams;
+use vislab_raster::device::ShaderMode;
+
+/// The walkthroughs: scene and path.
+pub const WALKS: [(&str, &str); 3] =
+    [("city", "city/street"), ("powerplant", "powerplant/walk"), ("office", "office/walk")];
+
+/// The algorithms, in their default configurations.
+pub const ALGORITHMS: [&str; 6] = ["vfc", "sw", "chc", "chcpp", "nohc", "opt"];
+
+/// Frames of each walkthrough, image size and cost profile.
+pub const FRAMES: u32 = 60;
+pub const WIDTH: u32 = 160;
+pub const HEIGHT: u32 = 120;
+pub const PROFILE: &str = "gf8800";
+
+/// The file in the golden folder.
+pub const FILE: &str = "figures.json";
+
+/// One algorithm's figures over a walkthrough: sums over its frames.
+fn sums(rows: &[FrameRow]) -> Value {
+    let total = |f: &dyn Fn(&FrameRow) -> u64| rows.iter().map(f).sum::<u64>();
+    let ms = |f: &dyn Fn(&FrameRow) -> f64| rows.iter().map(f).sum::<f64>();
+    json!({
+        "frame_ms": ms(&|r| r.stats.frame_ms),
+        "cpu_stall_ms": ms(&|r| r.stats.cpu_stall_ms),
+        "gpu_idle_ms": ms(&|r| r.stats.gpu_idle_ms),
+        "draw_calls": total(&|r| r.stats.draw_calls),
+        "triangles": total(&|r| r.stats.triangles),
+        "fragments": total(&|r| r.stats.fragments),
+        "queries": total(&|r| r.stats.queries()),
+        "query_boxes": total(&|r| r.stats.query_boxes),
+        "state_changes": total(&|r| r.stats.state_changes),
+        "wasted_queries": total(&|r| r.wasted_queries),
+        "rendered_leaves": total(&|r| r.rendered_leaves),
+        "false_negative_leaves": total(&|r| r.false_negative_leaves),
+        "wrong_pixels": total(&|r| r.wrong_pixels),
+    })
+}
+
+/// The figures of every walkthrough and algorithm, freshly run:
+/// `{path: {algorithm: {figure: value}}}`.
+pub fn figures() -> Result<Value> {
+    let algorithms = ALGORITHMS.iter().map(|a| Algorithm::parse(a, &[], 0, 50)).collect::<Result<Vec<Algorithm>>>()?;
+    let mut walks = Map::new();
+    for (scene, path) in WALKS {
+        let s = scenes::load(scene, Scale::Tiny, 1)?;
+        let setup = Setup {
+            path: s.path(path)?,
+            scene: &s,
+            profile: crate::profiles::load(PROFILE)?,
+            width: WIDTH,
+            height: HEIGHT,
+            frames: FRAMES,
+            shader_mode: ShaderMode::Materials,
+            hierarchy: HierarchyParams::default(),
+        };
+        let (rows, _) = run(&setup, &algorithms, None, &indicatif::ProgressBar::hidden())?;
+        let per_algorithm = ALGORITHMS.iter().zip(&rows).map(|(a, r)| (a.to_string(), sums(r))).collect();
+        walks.insert(path.to_string(), Value::Object(per_algorithm));
+    }
+    Ok(Value::Object(walks))
+}
+
+/// Writes fresh figures into `dir`, unless they fail [`conservative`].
+pub fn bless(dir: &Path) -> Result<()> {
+    let v = figures()?;
+    conservative(&v)?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let file = dir.join(FILE);
+    let text = serde_json::to_string_pretty(&v).map_err(|e| Error::new(FILE, e.to_string()))?;
+    std::fs::write(&file, text + "\n").map_err(|e| Error::io(&file, e))
+}
+
+/// An error where an algorithm of `figures` missed a visible leaf or left a wrong pixel:
+/// every configuration here is conservative, so such figures are a bug to fix, not a
+/// reference to keep.
+pub fn conservative(figures: &Value) -> Result<()> {
+    for (path, algorithms) in figures.as_object().into_iter().flatten() {
+        for (a, f) in algorithms.as_object().into_iter().flatten() {
+            for key in ["wrong_pixels", "false_negative_leaves"] {
+                if f[key] != 0 {
+                    return Err(Error::new(FILE, format!("{a} on {path} has {} {key}; not blessed", f[key])));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A figure that moved: its name (`path/algorithm/figure`), the golden value and the
+/// fresh one (`null` where one side lacks it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Difference {
+    pub figure: String,
+    pub golden: Value,
+    pub now: Value,
+}
+
+/// Every figure whose fresh value is not exactly its golden one in `dir`.
+pub fn compare(dir: &Path) -> Result<Vec<Difference>> {
+    let file = dir.join(FILE);
+    let text = std::fs::read_to_string(&file).map_err(|e| Error::io(&file, e))?;
+    let golden: Value =
+        serde_json::from_str(&text).map_err(|e| Error::new(file.display().to_string(), e.to_string()))?;
+    let mut out = vec![];
+    differences("", &golden, &figures()?, &mut out);
+    Ok(out)
+}
+
+/// The leaves of `golden` and `now` (JSON objects nested alike) that differ, named by
+/// their keys joined with `/`.
+fn differences(name: &str, golden: &Value, now: &Value, out: &mut Vec<Difference>) {
+    match (golden, now) {
+        (Value::Object(g), Value::Object(n)) => {
+            for (k, v) in g {
+                differences(&join(name, k), v, n.get(k).unwrap_or(&Value::Null), out);
+            }
+            for (k, v) in n.iter().filter(|(k, _)| !g.contains_key(*k)) {
+                differences(&join(name, k), &Value::Null, v, out);
+            }
+        }
+        _ if golden == now => {}
+        _ => out.push(Difference { figure: name.to_string(), golden: golden.clone(), now: now.clone() }),
+    }
+}
+
+fn join(name: &str, key: &str) -> String {
+    if name.is_empty() {
+        key.to_string()
+    } else {
+        format!("{name}/{key}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn differences_name_every_moved_missing_or_added_leaf() {
+        let golden = json!({"w": {"a": {"x": 1.5, "y": 2, "gone": 3}}, "old": {"b": 1}});
+        let now = json!({"w": {"a": {"x": 1.5, "y": 4, "new": 5}}, "old": {"b": 1}});
+        let mut d = vec![];
+        differences("", &golden, &now, &mut d);
+        let named: Vec<(&str, Value, Value)> =
+            d.iter().map(|d| (d.figure.as_str(), d.golden.clone(), d.now.clone())).collect();
+        assert_eq!(
+            named,
+            [("w/a/y", json!(2), json!(4)), ("w/a/gone", json!(3), Value::Null), ("w/a/new", Value::Null, json!(5))]
+        );
+        let mut none = vec![];
+        differences("", &golden, &golden, &mut none);
+        assert!(none.is_empty());
+    }
+
+    #[test]
+    fn figures_with_a_wrong_pixel_or_a_missed_leaf_are_refused() {
+        let clean = json!({"w": {"chc": {"wrong_pixels": 0, "false_negative_leaves": 0}}});
+        assert!(conservative(&clean).is_ok());
+        for key in ["wrong_pixels", "false_negative_leaves"] {
+            let mut bad = clean.clone();
+            bad["w"]["chc"][key] = json!(3);
+            let e = conservative(&bad).unwrap_err().to_string();
+            assert!(e.contains(&format!("chc on w has 3 {key}")), "{e}");
+        }
+    }
+}
