@@ -1,30 +1,47 @@
 //! Golden figures: what the simulated device counts and clocks for every culling
-//! algorithm over canonical walkthroughs at tiny scale, kept in `golden/figures.json`
-//! beside the golden images. Its clocks are virtual, so on one platform every run gives
-//! the same figures: a change to an algorithm, the cost model or the rasterizer that
-//! moves any of them shows here, figure by figure, before it shows in a report.
-//! `vislab golden --bless` rewrites them with the images — never done automatically.
+//! algorithm over canonical walkthroughs, the AO error of every estimator, and the render
+//! cost of every view cell construction, all at tiny scale, kept in `golden/figures.json`
+//! beside the golden images. Their clocks are virtual (the device's, AO's modelled time)
+//! and their random numbers seeded, so on one platform every run gives the same figures: a
+//! change to an algorithm, the cost model or the rasterizer that moves any of them shows
+//! here, figure by figure, before it shows in a report. `vislab golden --bless` rewrites
+//! them with the images — never done automatically.
 
+use crate::ao_experiment::{AoSetup, Method, Timing};
 use crate::cull::{run, Algorithm, FrameRow, Setup};
 use crate::error::{Error, Result};
 use crate::scenes::{self, Scale};
+use crate::viewcells::ViewCellSetup;
 use serde_json::{json, Map, Value};
 use std::path::Path;
+use vislab_ao::{Blur, TssaoParams};
+use vislab_culling::pvs::render_cost::RenderCostModel;
 use vislab_culling::HierarchyParams;
 use vislab_raster::device::ShaderMode;
 
-/// The walkthroughs: scene and path.
+/// The culling walkthroughs: scene and path.
 pub const WALKS: [(&str, &str); 3] =
     [("city", "city/street"), ("powerplant", "powerplant/walk"), ("office", "office/walk")];
 
-/// The algorithms, in their default configurations.
+/// The culling algorithms, in their default configurations.
 pub const ALGORITHMS: [&str; 6] = ["vfc", "sw", "chc", "chcpp", "nohc", "opt"];
 
-/// Frames of each walkthrough, image size and cost profile.
+/// Frames of each culling walkthrough, image size and cost profile.
 pub const FRAMES: u32 = 60;
 pub const WIDTH: u32 = 160;
 pub const HEIGHT: u32 = 120;
 pub const PROFILE: &str = "gf8800";
+
+/// The AO walkthrough (the scene with animated objects), its frames and methods.
+pub const AO_WALK: (&str, &str) = ("cathedral", "cathedral/orbit");
+pub const AO_FRAMES: u32 = 16;
+pub const AO_METHODS: [&str; 5] = ["ssao-crytek", "ssao-fc", "ssao-ritschel", "hbao", "tssao"];
+
+/// The view cell scene, its construction and evaluation samples, and cell counts.
+pub const VIEW_CELL_SCENE: &str = "office";
+pub const VIEW_CELL_SAMPLES: u32 = 20_000;
+pub const VIEW_CELLS: usize = 32;
+pub const ELEMENTARY_CELLS: usize = 128;
 
 /// The file in the golden folder.
 pub const FILE: &str = "figures.json";
@@ -50,9 +67,8 @@ fn sums(rows: &[FrameRow]) -> Value {
     })
 }
 
-/// The figures of every walkthrough and algorithm, freshly run:
-/// `{path: {algorithm: {figure: value}}}`.
-pub fn figures() -> Result<Value> {
+/// `{path: {algorithm: {figure: value}}}` of the culling walkthroughs.
+fn culling() -> Result<Value> {
     let algorithms = ALGORITHMS.iter().map(|a| Algorithm::parse(a, &[], 0, 50)).collect::<Result<Vec<Algorithm>>>()?;
     let mut walks = Map::new();
     for (scene, path) in WALKS {
@@ -74,6 +90,58 @@ pub fn figures() -> Result<Value> {
     Ok(Value::Object(walks))
 }
 
+/// `{path: {method: figures}}`: the AO summary's figures of every method (errors against
+/// both references, flicker, ghost frames, modelled milliseconds), with TSSAO's table 5.1
+/// parameters and cheaper references than `vislab ao`'s.
+fn ao() -> Result<Value> {
+    let s = scenes::load(AO_WALK.0, Scale::Tiny, 1)?;
+    let path = s.path(AO_WALK.1)?;
+    let setup = AoSetup {
+        scene: &s,
+        frames: AO_FRAMES.min(path.frames),
+        path,
+        width: WIDTH,
+        height: HEIGHT,
+        methods: AO_METHODS.iter().map(|m| Method::parse(m)).collect::<Result<_>>()?,
+        samples: 32,
+        blur: Blur::Weak,
+        tssao: TssaoParams::default(),
+        reference_every: 4,
+        raytrace_spp: 64,
+        converged_samples: 256,
+        half_resolution: false,
+        guard_band: 0.0,
+        timing: Timing::Modeled,
+    };
+    setup.validate()?;
+    let res = crate::ao_experiment::run(&setup, &|_| {})?;
+    Ok(json!({ AO_WALK.1: crate::ao_output::summary(&setup, &res)["methods"] }))
+}
+
+/// `{scene: {method: {cells, render_cost, memory_bytes}}}` of every view cell
+/// construction (the render cost in µs from the evaluation samples).
+fn view_cells() -> Result<Value> {
+    let s = scenes::load(VIEW_CELL_SCENE, Scale::Tiny, 1)?;
+    let model = RenderCostModel::from_profile(&crate::profiles::load(PROFILE)?, 1024, 768, 60f32.to_radians());
+    let setup = ViewCellSetup::new(&s, VIEW_CELL_SAMPLES, VIEW_CELL_SAMPLES, VIEW_CELLS, ELEMENTARY_CELLS, model);
+    crate::viewcells::validate(&setup)?;
+    let run = crate::viewcells::run(&setup, &|_| {})?;
+    let methods = run
+        .results
+        .iter()
+        .map(|r| {
+            let f = json!({"cells": r.cells, "render_cost": r.render_cost, "memory_bytes": r.memory_bytes});
+            (r.name.clone(), f)
+        })
+        .collect();
+    Ok(json!({ VIEW_CELL_SCENE: Value::Object(methods) }))
+}
+
+/// Every figure, freshly run: `{"culling": …, "ao": …, "view_cells": …}`.
+pub fn figures() -> Result<Value> {
+    Ok(json!({"culling": culling()?, "ao": ao()?, "view_cells": view_cells()?}))
+}
+
 /// Writes fresh figures into `dir`, unless they fail [`conservative`].
 pub fn bless(dir: &Path) -> Result<()> {
     let v = figures()?;
@@ -84,11 +152,11 @@ pub fn bless(dir: &Path) -> Result<()> {
     std::fs::write(&file, text + "\n").map_err(|e| Error::io(&file, e))
 }
 
-/// An error where an algorithm of `figures` missed a visible leaf or left a wrong pixel:
-/// every configuration here is conservative, so such figures are a bug to fix, not a
+/// An error where a culling algorithm of `figures` missed a visible leaf or left a wrong
+/// pixel: every configuration here is conservative, so such figures are a bug to fix, not a
 /// reference to keep.
 pub fn conservative(figures: &Value) -> Result<()> {
-    for (path, algorithms) in figures.as_object().into_iter().flatten() {
+    for (path, algorithms) in figures["culling"].as_object().into_iter().flatten() {
         for (a, f) in algorithms.as_object().into_iter().flatten() {
             for key in ["wrong_pixels", "false_negative_leaves"] {
                 if f[key] != 0 {
@@ -168,11 +236,11 @@ mod tests {
 
     #[test]
     fn figures_with_a_wrong_pixel_or_a_missed_leaf_are_refused() {
-        let clean = json!({"w": {"chc": {"wrong_pixels": 0, "false_negative_leaves": 0}}});
+        let clean = json!({"culling": {"w": {"chc": {"wrong_pixels": 0, "false_negative_leaves": 0}}}});
         assert!(conservative(&clean).is_ok());
         for key in ["wrong_pixels", "false_negative_leaves"] {
             let mut bad = clean.clone();
-            bad["w"]["chc"][key] = json!(3);
+            bad["culling"]["w"]["chc"][key] = json!(3);
             let e = conservative(&bad).unwrap_err().to_string();
             assert!(e.contains(&format!("chc on w has 3 {key}")), "{e}");
         }

@@ -494,18 +494,19 @@ fn golden_names_a_moved_figure_and_exits_with_code_2() {
     let d = dir.to_str().unwrap();
     let blessed = vislab(&["golden", "--bless", "--dir", d], None);
     assert!(blessed.status.success(), "{}", stderr(&blessed));
-    let same = vislab(&["golden", "--dir", d], None);
+    // Blessed on the default pool, compared on one thread: the figures do not depend on it.
+    let same = vislab(&["golden", "--dir", d], Some("1"));
     assert!(same.status.success(), "{}", stderr(&same));
     assert!(String::from_utf8_lossy(&same.stdout).contains("figures.json: 0 of its figures differ"));
     let file = dir.join("figures.json");
     let text = std::fs::read_to_string(&file).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["office/walk"]["opt"]["triangles"] = 1.into();
+    v["culling"]["office/walk"]["opt"]["triangles"] = 1.into();
     std::fs::write(&file, serde_json::to_string_pretty(&v).unwrap()).unwrap();
     let moved = vislab(&["golden", "--dir", d], None);
     assert_eq!(moved.status.code(), Some(2), "{}", stderr(&moved));
     let out = String::from_utf8_lossy(&moved.stdout);
-    assert!(out.contains("office/walk/opt/triangles: golden 1, now "), "{out}");
+    assert!(out.contains("culling/office/walk/opt/triangles: golden 1, now "), "{out}");
     assert_eq!(stderr(&moved).lines().count(), 1, "{}", stderr(&moved));
     assert!(stderr(&moved).contains("golden files differ: figures.json (1 moved)"), "{}", stderr(&moved));
 }

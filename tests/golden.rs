@@ -51,7 +51,7 @@ fn golden_files_of_another_size_are_an_error_naming_the_file() {
 }
 
 #[test]
-fn culling_runs_match_the_golden_figures() {
+fn fresh_runs_match_the_golden_figures() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden");
     // The reference itself holds what the culling tests assert of every run.
     let text = std::fs::read_to_string(dir.join(golden_figures::FILE)).unwrap();
@@ -66,18 +66,26 @@ fn a_moved_or_missing_figure_is_named() {
     golden_figures::bless(&tmp).unwrap();
     let file = tmp.join(golden_figures::FILE);
     let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
-    let chcpp = v["city/street"]["chcpp"].as_object_mut().unwrap();
+    let chcpp = v["culling"]["city/street"]["chcpp"].as_object_mut().unwrap();
     let queries = chcpp["queries"].as_u64().unwrap();
     chcpp["queries"] = (queries + 1).into();
     let idle = chcpp.remove("gpu_idle_ms").unwrap();
+    let tssao = &mut v["ao"]["cathedral/orbit"]["tssao"]["rmse_vs_raytraced"];
+    let rmse = tssao.clone();
+    *tssao = (rmse.as_f64().unwrap() * (1.0 + 1e-15)).into();
     std::fs::write(&file, serde_json::to_string_pretty(&v).unwrap()).unwrap();
     let moved = golden_figures::compare(&tmp).unwrap();
     let named: Vec<_> = moved.iter().map(|d| (d.figure.as_str(), d.golden.clone(), d.now.clone())).collect();
     assert_eq!(
         named,
         [
-            ("city/street/chcpp/queries", (queries + 1).into(), queries.into()),
-            ("city/street/chcpp/gpu_idle_ms", serde_json::Value::Null, idle),
+            ("culling/city/street/chcpp/queries", (queries + 1).into(), queries.into()),
+            ("culling/city/street/chcpp/gpu_idle_ms", serde_json::Value::Null, idle),
+            (
+                "ao/cathedral/orbit/tssao/rmse_vs_raytraced",
+                v["ao"]["cathedral/orbit"]["tssao"]["rmse_vs_raytraced"].clone(),
+                rmse
+            ),
         ]
     );
     std::fs::remove_file(&file).unwrap();
