@@ -1,6 +1,7 @@
 //! Golden figures: what the simulated device counts and clocks for every culling
 //! algorithm over canonical walkthroughs, the AO error of every estimator, and the render
-//! cost of every view cell construction, all at tiny scale, kept in `golden/figures.json`
+//! cost of every view cell construction and of the interleaved subdivision against its
+//! sequential baselines, all at tiny scale, kept in `golden/figures.json`
 //! beside the golden images. Their clocks are virtual (the device's, AO's modelled time)
 //! and their random numbers seeded, so on one platform every run gives the same figures: a
 //! change to an algorithm, the cost model or the rasterizer that moves any of them shows
@@ -11,6 +12,7 @@ use crate::ao_experiment::{AoSetup, Method, Timing};
 use crate::cull::{run, Algorithm, FrameRow, Setup};
 use crate::error::{Error, Result};
 use crate::scenes::{self, Scale};
+use crate::subdivide::SubdivideSetup;
 use crate::viewcells::ViewCellSetup;
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -42,6 +44,9 @@ pub const VIEW_CELL_SCENE: &str = "office";
 pub const VIEW_CELL_SAMPLES: u32 = 20_000;
 pub const VIEW_CELLS: usize = 32;
 pub const ELEMENTARY_CELLS: usize = 128;
+
+/// The subdivision's memory budget (eq. 3.3) on the view cell scene and samples.
+pub const SUBDIVISION_BUDGET: u64 = 100 << 10;
 
 /// The file in the golden folder.
 pub const FILE: &str = "figures.json";
@@ -122,8 +127,8 @@ fn ao() -> Result<Value> {
 /// construction (the render cost in µs from the evaluation samples).
 fn view_cells() -> Result<Value> {
     let s = scenes::load(VIEW_CELL_SCENE, Scale::Tiny, 1)?;
-    let model = RenderCostModel::from_profile(&crate::profiles::load(PROFILE)?, 1024, 768, 60f32.to_radians());
-    let setup = ViewCellSetup::new(&s, VIEW_CELL_SAMPLES, VIEW_CELL_SAMPLES, VIEW_CELLS, ELEMENTARY_CELLS, model);
+    let setup =
+        ViewCellSetup::new(&s, VIEW_CELL_SAMPLES, VIEW_CELL_SAMPLES, VIEW_CELLS, ELEMENTARY_CELLS, cost_model()?);
     crate::viewcells::validate(&setup)?;
     let run = crate::viewcells::run(&setup, &|_| {})?;
     let methods = run
@@ -137,9 +142,38 @@ fn view_cells() -> Result<Value> {
     Ok(json!({ VIEW_CELL_SCENE: Value::Object(methods) }))
 }
 
-/// Every figure, freshly run: `{"culling": …, "ao": …, "view_cells": …}`.
+/// `{scene: {method: …}}` of INT and SEQ-k (the scene's two default k) at one memory
+/// budget: the state each reports, evaluated with the separate samples.
+fn subdivision() -> Result<Value> {
+    let s = scenes::load(VIEW_CELL_SCENE, Scale::Tiny, 1)?;
+    let setup = SubdivideSetup::new(&s, VIEW_CELL_SAMPLES, VIEW_CELL_SAMPLES, SUBDIVISION_BUDGET, cost_model()?);
+    let run = crate::subdivide::run(&setup, &|_| {})?;
+    let methods = run
+        .methods
+        .iter()
+        .map(|m| {
+            let r = &m.result().eval;
+            let f = json!({
+                "view_cells": r.view_cells,
+                "objects": r.objects,
+                "entries": r.entries,
+                "memory_bytes": r.memory_bytes,
+                "render_cost": r.render_cost,
+            });
+            (m.method.name(), f)
+        })
+        .collect();
+    Ok(json!({ VIEW_CELL_SCENE: Value::Object(methods) }))
+}
+
+/// The render cost model of the view cell figures: the profile's costs at 1024×768.
+fn cost_model() -> Result<RenderCostModel> {
+    Ok(RenderCostModel::from_profile(&crate::profiles::load(PROFILE)?, 1024, 768, 60f32.to_radians()))
+}
+
+/// Every figure, freshly run: `{"culling": …, "ao": …, "view_cells": …, "subdivision": …}`.
 pub fn figures() -> Result<Value> {
-    Ok(json!({"culling": culling()?, "ao": ao()?, "view_cells": view_cells()?}))
+    Ok(json!({"culling": culling()?, "ao": ao()?, "view_cells": view_cells()?, "subdivision": subdivision()?}))
 }
 
 /// Writes fresh figures into `dir`, unless they fail [`conservative`].
