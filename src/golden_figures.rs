@@ -1,12 +1,12 @@
-//! Golden figures: what the simulated device counts and clocks for every culling
-//! algorithm over canonical walkthroughs, the AO error of every estimator, and the render
-//! cost of every view cell construction and of the interleaved subdivision against its
-//! sequential baselines, all at tiny scale, kept in `golden/figures.json`
-//! beside the golden images. Their clocks are virtual (the device's, AO's modelled time)
-//! and their random numbers seeded, so on one platform every run gives the same figures: a
-//! change to an algorithm, the cost model or the rasterizer that moves any of them shows
-//! here, figure by figure, before it shows in a report. `vislab golden --bless` rewrites
-//! them with the images — never done automatically.
+//! Golden figures: what the simulated device counts and clocks for every culling algorithm
+//! over canonical walkthroughs, the AO error of every estimator, and the render cost of
+//! every view cell construction and of the interleaved subdivision against its sequential
+//! baselines, all at tiny scale, kept in `golden/figures.json` beside the golden images.
+//! Their clocks are virtual (the device's, AO's modelled time) and their random numbers
+//! seeded, so on one platform every run gives the same figures: a change to an algorithm,
+//! the cost model or the rasterizer that moves any of them shows here, figure by figure,
+//! before it shows in a report. `vislab golden --bless` rewrites them with the images —
+//! never done automatically.
 
 use crate::ao_experiment::{AoSetup, Method, Timing};
 use crate::cull::{run, Algorithm, FrameRow, Setup};
