@@ -7,7 +7,6 @@ use crate::experiment::OutDir;
 use crate::scenes::LoadedScene;
 use crate::viewcells::{cut_image, objects, pvs_cells, run, ViewCellSetup};
 use crate::walkthrough::CameraPath;
-use vislab_culling::pvs::render_cost::RenderCostModel;
 
 /// Cells and samples of the teaching view.
 const CELLS: usize = 200;
@@ -15,7 +14,7 @@ const SAMPLES: u32 = 200_000;
 
 pub fn write(out: &OutDir, s: &LoadedScene, path: &CameraPath, frame: u32) -> Result<()> {
     let profile = crate::profiles::load("gf8800")?;
-    let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
+    let model = crate::viewcells::cost_model(&profile);
     let setup =
         ViewCellSetup { methods: vec!["avm".into()], ..ViewCellSetup::new(s, SAMPLES, 1, CELLS, 4 * CELLS, model) };
     let r = run(&setup, &|_| {})?;

@@ -166,9 +166,9 @@ fn subdivision() -> Result<Value> {
     Ok(json!({ VIEW_CELL_SCENE: Value::Object(methods) }))
 }
 
-/// The render cost model of the view cell figures: the profile's costs at 1024×768.
+/// The render cost model of the view cell figures.
 fn cost_model() -> Result<RenderCostModel> {
-    Ok(RenderCostModel::from_profile(&crate::profiles::load(PROFILE)?, 1024, 768, 60f32.to_radians()))
+    Ok(crate::viewcells::cost_model(&crate::profiles::load(PROFILE)?))
 }
 
 /// Every figure, freshly run: `{"culling": …, "ao": …, "view_cells": …, "subdivision": …}`.

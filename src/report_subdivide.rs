@@ -8,7 +8,6 @@ use crate::scenes::{self, Scale};
 use crate::subdivide::{run, Method, SubdivideSetup};
 use crate::subdivide_output::{table, write_outputs};
 use std::fmt::Write as _;
-use vislab_culling::pvs::render_cost::RenderCostModel;
 
 /// Sizes of the subdivision runs in a report: (scene, construction samples, evaluation
 /// samples, budget in MiB) per scene.
@@ -39,7 +38,7 @@ impl SubdividePlan {
 /// Runs the experiment on each scene of the plan; returns the section.
 pub fn subdivide_section(out: &OutDir, plan: &SubdividePlan) -> Result<String> {
     let profile = crate::profiles::load("gf8800")?;
-    let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
+    let model = crate::viewcells::cost_model(&profile);
     let mut html = String::from(
         "<h2>Interleaved view space and object space subdivision (thesis 3.5)</h2>\n<p>INT refines a kD-tree over view space and a BVH over the triangles together, always \
 taking the split with the best render cost reduction per byte (p = dR/dM, eq. 3.5), in batches of at least 100 and at most 900 splits per domain with 2,000 affected candidates \

@@ -7,7 +7,6 @@ use crate::experiment::{progress, OutDir};
 use crate::scenes::{self, Scale};
 use crate::viewcells::{cut_image, objects, run, run_studies, write_outputs, ViewCellSetup};
 use std::fmt::Write as _;
-use vislab_culling::pvs::render_cost::RenderCostModel;
 
 /// Sizes of the view cell runs in a report.
 pub struct ViewCellPlan {
@@ -37,7 +36,7 @@ impl ViewCellPlan {
 /// Runs the experiment on city (with the studies) and office; returns the section.
 pub fn viewcell_section(out: &OutDir, plan: &ViewCellPlan) -> Result<String> {
     let profile = crate::profiles::load("gf8800")?;
-    let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
+    let model = crate::viewcells::cost_model(&profile);
     let mut html = String::from(
         "<h2>View cells from sampled visibility (thesis 3.2–3.4)</h2>\n<p>Visibility segments from a mixture of point-direction, two-point and object-surface samples \
 (empty view space detected by back-face hits), then every method builds the same number of cells; each is judged by the expected render cost c_r (eq. 3.1) with its \

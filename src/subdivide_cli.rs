@@ -5,7 +5,6 @@ use crate::error::{Error, Result};
 use crate::subdivide::{default_seq, Method, SubdivideSetup};
 use clap::Args;
 use vislab_culling::pvs::interleaved::IntParams;
-use vislab_culling::pvs::render_cost::RenderCostModel;
 
 /// Options of `vislab subdivide`.
 #[derive(Args, Debug, Clone)]
@@ -80,7 +79,7 @@ pub fn run(a: &SubdivideArgs, memory_limit: u64) -> Result<()> {
     }
     let profile = crate::profiles::load(&a.profile)?;
     let s = a.scene.load()?;
-    let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
+    let model = crate::viewcells::cost_model(&profile);
     let budget = (a.memory_mb * (1u64 << 20) as f64) as u64;
     let methods = if a.methods.is_empty() {
         let [k1, k2] = default_seq(&s);

@@ -77,6 +77,12 @@ pub struct MethodResult {
     pub curve: Vec<(usize, f64)>,
 }
 
+/// The render cost model of the view cell experiments: the profile's draw, triangle and
+/// fragment costs on the walkthroughs' 1024×768 screen with a 60° vertical field of view.
+pub fn cost_model(profile: &vislab_raster::device::CostProfile) -> RenderCostModel {
+    RenderCostModel::from_profile(profile, 1024, 768, 60f32.to_radians())
+}
+
 /// The view space of a scene: its bounds at frame 0 (interiors of solids are excluded by
 /// the sampling's empty-space detection).
 pub fn default_view_space(s: &LoadedScene) -> Aabb {

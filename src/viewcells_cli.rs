@@ -4,7 +4,6 @@ use crate::cli::{OutArgs, SceneArgs};
 use crate::error::{Error, Result};
 use crate::viewcells::{cut_image, write_outputs, ViewCellSetup};
 use clap::Args;
-use vislab_culling::pvs::render_cost::RenderCostModel;
 
 /// Options of `vislab viewcells`.
 #[derive(Args, Debug, Clone)]
@@ -62,7 +61,7 @@ pub fn run(a: &ViewcellsArgs, memory_limit: u64) -> Result<()> {
     let distribution = crate::viewcells::distribution(&a.distribution)?;
     let profile = crate::profiles::load(&a.profile)?;
     let s = a.scene.load()?;
-    let model = RenderCostModel::from_profile(&profile, 1024, 768, 60f32.to_radians());
+    let model = crate::viewcells::cost_model(&profile);
     let setup = ViewCellSetup {
         methods: a.methods.clone(),
         distribution,
