@@ -147,7 +147,7 @@ pub enum Command {
         #[command(flatten)]
         output: OutArgs,
     },
-    /// Compare the golden images and figures in golden/ (renders, and what the simulated device counts and clocks for every culling algorithm) with fresh runs; --bless rewrites them.
+    /// Compare the golden images and figures in golden/ (renders; the culling, AO, view cell and subdivision figures of figures.json) with fresh runs; --bless rewrites them.
     Golden {
         /// Rewrite the golden files (images and figures.json) from fresh runs (review them
         /// before committing).

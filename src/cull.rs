@@ -36,6 +36,12 @@ pub enum Algorithm {
 }
 
 impl Algorithm {
+    /// [`Algorithm::parse`] in the default configuration: every CHC++ component, a
+    /// visible-pixel threshold of 0 and table 4.2's batch size.
+    pub fn named(name: &str) -> Result<Algorithm> {
+        Algorithm::parse(name, &[], 0, ChcPlusPlusParams::default().batch_size)
+    }
+
     /// Parses `vfc`, `sw`, `chc`, `chcpp`, `nohc` or `opt`, with CHC++'s components
     /// switched off per `chcpp_off` and the visible-pixel `threshold`.
     pub fn parse(name: &str, chcpp_off: &[String], threshold: u64, batch: usize) -> Result<Algorithm> {

@@ -95,7 +95,7 @@ pub fn write_view(out: &OutDir, setup: &crate::cull::Setup<'_>, view: &str, fram
         let mut reports = vec![];
         let names: Vec<String> = ["chc", "chcpp"].iter().map(|s| s.to_string()).collect();
         for n in &names {
-            reports.push(trace_algorithm(setup, &Algorithm::parse(n, &[], 0, 50)?, frame)?.2);
+            reports.push(trace_algorithm(setup, &Algorithm::named(n)?, frame)?.2);
         }
         crate::cull_studies::classification_images(out, setup, &names, &reports, frame)?;
         captions += "classification_chc.png, classification_chcpp.png: boxes whose query said hidden are green, said visible (wasted) red, leaves drawn unqueried blue.\n\
@@ -103,7 +103,7 @@ Compare how many queries each algorithm spends, and where: CHC queries every hid
 multiqueries_chcpp.png: one colour per CHC++ multi-query.\nEach colour is one occlusion query over many previously invisible nodes (thesis fig. 4.2 right).\n";
     } else {
         for n in ["vfc", "sw", "chc", "chcpp", "nohc", "opt"] {
-            let (stats, timeline, _) = trace_algorithm(setup, &Algorithm::parse(n, &[], 0, 50)?, frame)?;
+            let (stats, timeline, _) = trace_algorithm(setup, &Algorithm::named(n)?, frame)?;
             crate::gantt::save(
                 out,
                 &format!("timeline_{n}"),

@@ -74,7 +74,7 @@ fn sums(rows: &[FrameRow]) -> Value {
 
 /// `{path: {algorithm: {figure: value}}}` of the culling walkthroughs.
 fn culling() -> Result<Value> {
-    let algorithms = ALGORITHMS.iter().map(|a| Algorithm::parse(a, &[], 0, 50)).collect::<Result<Vec<Algorithm>>>()?;
+    let algorithms = ALGORITHMS.iter().map(|a| Algorithm::named(a)).collect::<Result<Vec<Algorithm>>>()?;
     let mut walks = Map::new();
     for (scene, path) in WALKS {
         let s = scenes::load(scene, Scale::Tiny, 1)?;

@@ -119,7 +119,7 @@ fn scene_section(out: &OutDir, plan: &Plan, flag: &str) -> Result<String> {
 
 fn culling_section(out: &OutDir, plan: &Plan) -> Result<String> {
     let names: Vec<String> = ["vfc", "sw", "chc", "chcpp", "nohc", "opt"].iter().map(|s| s.to_string()).collect();
-    let specs = names.iter().map(|n| Algorithm::parse(n, &[], 0, 50)).collect::<Result<Vec<_>>>()?;
+    let specs = names.iter().map(|n| Algorithm::named(n)).collect::<Result<Vec<_>>>()?;
     let profile = crate::profiles::load("gf8800")?;
     let mut html = String::from(
         "<h2>Online occlusion culling (thesis chapter 4)</h2>\n<p>Every algorithm renders the same walkthrough on its own simulated device (profile <code>gf8800</code>, \
@@ -168,7 +168,7 @@ the tables count them. A claim not reproduced is a finding, explained in the REA
                 crate::cull_studies::p_keep_chart(&dir, p)?;
             }
             for algo in ["chc", "chcpp"] {
-                let spec = Algorithm::parse(algo, &[], 0, 50)?;
+                let spec = Algorithm::named(algo)?;
                 let (stats, timeline, _) = crate::cull::trace_algorithm(&setup, &spec, keep)?;
                 dir.write(&format!("trace_{algo}.json"), timeline.to_chrome_trace())?;
                 crate::gantt::save(

@@ -56,8 +56,8 @@ pub fn run(args: TraceArgs, memory_limit: u64) -> Result<()> {
             (stats, d.timeline().clone(), results)
         }
         (None, Some(name)) => {
-            let spec = crate::cull::Algorithm::parse(name, &[], 0, 50)
-                .map_err(|e| Error { input: format!("--algorithm {name}"), ..e })?;
+            let spec =
+                crate::cull::Algorithm::named(name).map_err(|e| Error { input: format!("--algorithm {name}"), ..e })?;
             let setup = crate::cull::Setup {
                 scene: &s,
                 path: s.path(&path)?,
