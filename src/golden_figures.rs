@@ -211,27 +211,35 @@ pub struct Difference {
     pub now: Value,
 }
 
-/// Every figure whose fresh value is not exactly its golden one in `dir`.
-pub fn compare(dir: &Path) -> Result<Vec<Difference>> {
+/// The golden figures kept in `dir`.
+pub fn read(dir: &Path) -> Result<Value> {
     let file = dir.join(FILE);
     let text = std::fs::read_to_string(&file).map_err(|e| Error::io(&file, e))?;
-    let golden: Value =
-        serde_json::from_str(&text).map_err(|e| Error::new(file.display().to_string(), e.to_string()))?;
-    let mut out = vec![];
-    differences("", &golden, &figures()?, &mut out);
-    Ok(out)
+    serde_json::from_str(&text).map_err(|e| Error::new(file.display().to_string(), e.to_string()))
+}
+
+/// Every figure whose fresh value is not exactly its golden one in `dir`.
+pub fn compare(dir: &Path) -> Result<Vec<Difference>> {
+    let golden = read(dir)?;
+    Ok(differences(&golden, &figures()?))
 }
 
 /// The leaves of `golden` and `now` (JSON objects nested alike) that differ, named by
 /// their keys joined with `/`.
-fn differences(name: &str, golden: &Value, now: &Value, out: &mut Vec<Difference>) {
+pub fn differences(golden: &Value, now: &Value) -> Vec<Difference> {
+    let mut out = vec![];
+    differences_under("", golden, now, &mut out);
+    out
+}
+
+fn differences_under(name: &str, golden: &Value, now: &Value, out: &mut Vec<Difference>) {
     match (golden, now) {
         (Value::Object(g), Value::Object(n)) => {
             for (k, v) in g {
-                differences(&join(name, k), v, n.get(k).unwrap_or(&Value::Null), out);
+                differences_under(&join(name, k), v, n.get(k).unwrap_or(&Value::Null), out);
             }
             for (k, v) in n.iter().filter(|(k, _)| !g.contains_key(*k)) {
-                differences(&join(name, k), &Value::Null, v, out);
+                differences_under(&join(name, k), &Value::Null, v, out);
             }
         }
         _ if golden == now => {}
@@ -255,17 +263,14 @@ mod tests {
     fn differences_name_every_moved_missing_or_added_leaf() {
         let golden = json!({"w": {"a": {"x": 1.5, "y": 2, "gone": 3}}, "old": {"b": 1}});
         let now = json!({"w": {"a": {"x": 1.5, "y": 4, "new": 5}}, "old": {"b": 1}});
-        let mut d = vec![];
-        differences("", &golden, &now, &mut d);
+        let d = differences(&golden, &now);
         let named: Vec<(&str, Value, Value)> =
             d.iter().map(|d| (d.figure.as_str(), d.golden.clone(), d.now.clone())).collect();
         assert_eq!(
             named,
             [("w/a/y", json!(2), json!(4)), ("w/a/gone", json!(3), Value::Null), ("w/a/new", Value::Null, json!(5))]
         );
-        let mut none = vec![];
-        differences("", &golden, &golden, &mut none);
-        assert!(none.is_empty());
+        assert!(differences(&golden, &golden).is_empty());
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! (both rewritten only by `vislab golden --bless`); the comparisons do catch a wrong
 //! image and a moved figure.
 
+use serde_json::Value;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use vislab::{golden, golden_figures};
 
 #[test]
@@ -50,22 +52,28 @@ fn golden_files_of_another_size_are_an_error_naming_the_file() {
     assert!(golden::compare(&tmp, &tmp.join("diff"), "city", "city/street", 10).unwrap().passes());
 }
 
+/// The figures freshly run, once for every test of this file that needs them.
+fn fresh() -> &'static Value {
+    static FRESH: OnceLock<Value> = OnceLock::new();
+    FRESH.get_or_init(|| golden_figures::figures().unwrap())
+}
+
 #[test]
 fn fresh_runs_match_the_golden_figures() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("golden");
+    let golden = golden_figures::read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("golden")).unwrap();
     // The reference itself holds what the culling tests assert of every run.
-    let text = std::fs::read_to_string(dir.join(golden_figures::FILE)).unwrap();
-    golden_figures::conservative(&serde_json::from_str(&text).unwrap()).unwrap();
-    let moved = golden_figures::compare(&dir).unwrap();
+    golden_figures::conservative(&golden).unwrap();
+    let moved = golden_figures::differences(&golden, fresh());
     assert!(moved.is_empty(), "figures moved (`vislab golden` lists them): {moved:?}");
 }
 
 #[test]
 fn a_moved_or_missing_figure_is_named() {
+    // Fresh figures written with three changed, read back and compared with them: a
+    // count off by one, a figure gone and an RMSE moved by a few ulps are each named.
     let tmp = scratch("golden-figures");
-    golden_figures::bless(&tmp).unwrap();
-    let file = tmp.join(golden_figures::FILE);
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    std::fs::create_dir_all(&tmp).unwrap();
+    let mut v = fresh().clone();
     let chcpp = v["culling"]["city/street"]["chcpp"].as_object_mut().unwrap();
     let queries = chcpp["queries"].as_u64().unwrap();
     chcpp["queries"] = (queries + 1).into();
@@ -73,14 +81,15 @@ fn a_moved_or_missing_figure_is_named() {
     let tssao = &mut v["ao"]["cathedral/orbit"]["tssao"]["rmse_vs_raytraced"];
     let rmse = tssao.clone();
     *tssao = (rmse.as_f64().unwrap() * (1.0 + 1e-15)).into();
+    let file = tmp.join(golden_figures::FILE);
     std::fs::write(&file, serde_json::to_string_pretty(&v).unwrap()).unwrap();
-    let moved = golden_figures::compare(&tmp).unwrap();
+    let moved = golden_figures::differences(&golden_figures::read(&tmp).unwrap(), fresh());
     let named: Vec<_> = moved.iter().map(|d| (d.figure.as_str(), d.golden.clone(), d.now.clone())).collect();
     assert_eq!(
         named,
         [
             ("culling/city/street/chcpp/queries", (queries + 1).into(), queries.into()),
-            ("culling/city/street/chcpp/gpu_idle_ms", serde_json::Value::Null, idle),
+            ("culling/city/street/chcpp/gpu_idle_ms", Value::Null, idle),
             (
                 "ao/cathedral/orbit/tssao/rmse_vs_raytraced",
                 v["ao"]["cathedral/orbit"]["tssao"]["rmse_vs_raytraced"].clone(),
@@ -89,6 +98,6 @@ fn a_moved_or_missing_figure_is_named() {
         ]
     );
     std::fs::remove_file(&file).unwrap();
-    let e = golden_figures::compare(&tmp).unwrap_err().to_string();
+    let e = golden_figures::read(&tmp).unwrap_err().to_string();
     assert!(e.contains("figures.json"), "{e}");
 }
