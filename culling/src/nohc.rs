@@ -43,8 +43,7 @@ impl Nohc {
     fn coverage(input: &FrameInput<'_>, b: &Aabb, aspect: f32) -> f64 {
         let vp = input.camera.view_projection(aspect);
         let (mut lo, mut hi) = (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY));
-        for c in b.corners() {
-            let p = vp * c.extend(1.0);
+        for p in b.clip_corners(&vp) {
             if p.w <= input.camera.near {
                 return 1.0;
             }

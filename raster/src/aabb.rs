@@ -1,7 +1,7 @@
 //! Axis-aligned bounding boxes: the bounding volumes of objects, hierarchy nodes and
 //! occlusion queries.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 
 /// An axis-aligned box `[min, max]`. The empty box has `min > max` on every axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +69,18 @@ impl Aabb {
         })
     }
 
+    /// The eight corners ([`Aabb::corners`]' order) transformed by `m` as points,
+    /// bit for bit `m * corner.extend(1.0)`: that product sums its columns scaled by x,
+    /// y, z and w in this order, so the six scaled columns are computed once and only
+    /// the sums are per corner (queries project every box this way, twice).
+    pub fn clip_corners(&self, m: &Mat4) -> [Vec4; 8] {
+        let x = [m.x_axis * self.min.x, m.x_axis * self.max.x];
+        let y = [m.y_axis * self.min.y, m.y_axis * self.max.y];
+        let z = [m.z_axis * self.min.z, m.z_axis * self.max.z];
+        // `w_axis · 1` is `w_axis` exactly.
+        std::array::from_fn(|i| x[i & 1] + y[(i >> 1) & 1] + z[i >> 2] + m.w_axis)
+    }
+
     /// The box around this box after an affine transform.
     pub fn transformed(&self, m: &Mat4) -> Aabb {
         if self.is_empty() {
@@ -91,6 +103,22 @@ mod tests {
         assert_eq!(Aabb::EMPTY.union(&a), a);
         assert!(Aabb::EMPTY.is_empty());
         assert_eq!(u.surface_area(), 54.0);
+    }
+
+    #[test]
+    fn clip_corners_are_the_corners_times_the_matrix_bit_for_bit() {
+        let mut rng = crate::test_rng::Lcg::new(5);
+        let mut next = || (rng.unit() as f32 - 0.5) * 200.0;
+        for _ in 0..500 {
+            let m = Mat4::from_cols_array(&std::array::from_fn(|_| next()));
+            let (a, b) = (Vec3::new(next(), next(), next()), Vec3::new(next(), next(), next()));
+            let bx = Aabb::new(a.min(b), a.max(b));
+            let want = bx.corners().map(|c| m * c.extend(1.0));
+            let got = bx.clip_corners(&m);
+            for (w, g) in want.iter().zip(&got) {
+                assert_eq!(w.to_array().map(f32::to_bits), g.to_array().map(f32::to_bits), "{m:?} {bx:?}");
+            }
+        }
     }
 
     #[test]

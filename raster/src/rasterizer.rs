@@ -24,7 +24,7 @@ use crate::draw_call::{
 use crate::setup::{project, ScreenTri};
 use crate::tile::{Item, Tile, Work};
 use crate::Mesh;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Tile side in pixels. Larger tiles split fewer triangles into several blocks (each
@@ -424,20 +424,20 @@ impl Rasterizer {
     /// without pending work is fresh: each run ends with a refresh). Boxes reaching
     /// behind the near plane are never rejected here.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
-        let (mut lo, mut hi, mut z_min) =
-            (glam::Vec2::splat(f32::INFINITY), glam::Vec2::splat(f32::NEG_INFINITY), f32::INFINITY);
+        let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
         for b in boxes {
-            for c in b.corners() {
-                let p = self.view_proj * c.extend(1.0);
+            for p in b.clip_corners(&self.view_proj) {
                 if !(p.w > 0.0 && p.z >= 0.0 && p.is_finite()) {
                     return false;
                 }
-                let ndc = glam::Vec2::new(p.x, p.y) / p.w;
+                // One division of four lanes: each lane is the quotient the scalar
+                // divisions give (IEEE division rounds each exactly).
+                let ndc = p / Vec4::splat(p.w);
                 lo = lo.min(ndc);
                 hi = hi.max(ndc);
-                z_min = z_min.min(p.z / p.w);
             }
         }
+        let z_min = lo.z;
         let (w, h) = (self.width as f32, self.height as f32);
         // Pixel rectangle, widened by a pixel against rounding; y flips to screen rows.
         let x0 = (((lo.x * 0.5 + 0.5) * w).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
@@ -577,7 +577,7 @@ impl Rasterizer {
     /// Sets up the front faces of a box's triangles into the query arena. A box inside
     /// the frustum skips the clipper, its corners projected once (as a draw's vertices).
     fn push_query_box(&mut self, b: &Aabb) {
-        let c = b.corners().map(|p| ClipVertex { pos: self.view_proj * p.extend(1.0), attr: [0.0; 3] });
+        let c = b.clip_corners(&self.view_proj).map(|pos| ClipVertex { pos, attr: [0.0; 3] });
         let inside = c.iter().all(|v| outcode(v.pos) == 0);
         let projected = inside.then(|| c.map(|v| project(&v, self.width, self.height)));
         // Query boxes do not count as drawn triangles.
