@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::experiment::OutDir;
 use glam::Mat4;
 use vislab_culling::{FrameReport, ObjectHierarchy};
+use vislab_raster::aabb::BOX_TRIANGLES;
 use vislab_raster::{images, Camera, Channels, Mesh, Rasterizer, NO_OBJECT};
 
 /// The colour of each kind of node.
@@ -16,11 +17,7 @@ const UNQUERIED: [u8; 3] = [60, 90, 230];
 
 fn box_mesh(b: &vislab_raster::Aabb) -> Mesh {
     let c = b.corners();
-    let quads: [[u32; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
-    Mesh {
-        positions: c.to_vec(),
-        triangles: quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect(),
-    }
+    Mesh { positions: c.to_vec(), triangles: BOX_TRIANGLES.iter().map(|t| t.map(|i| i as u32)).collect() }
 }
 
 /// Writes `name.png`: the classification of `report`'s frame. With `groups`, each

@@ -3,6 +3,23 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
+/// A box's twelve triangles as indices of its [`Aabb::corners`], two a face,
+/// counter-clockwise seen from outside, so back-face culling leaves the faces toward
+/// the eye.
+pub const BOX_TRIANGLES: [[usize; 3]; 12] = {
+    // The faces as corner quads (bit 0 = x, bit 1 = y, bit 2 = z).
+    const QUADS: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
+    let mut t = [[0; 3]; 12];
+    let mut f = 0;
+    while f < 6 {
+        let q = QUADS[f];
+        t[2 * f] = [q[0], q[1], q[2]];
+        t[2 * f + 1] = [q[0], q[2], q[3]];
+        f += 1;
+    }
+    t
+};
+
 /// An axis-aligned box `[min, max]`. The empty box has `min > max` on every axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {

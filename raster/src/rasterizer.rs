@@ -14,7 +14,7 @@
 //! stale bound is still conservative). A lower bound, kept up to date as triangles write,
 //! lets a triangle in front of every depth in the tile be written without depth reads.
 
-use crate::aabb::Aabb;
+use crate::aabb::{Aabb, BOX_TRIANGLES};
 use crate::block::Kernels;
 use crate::clip::{outcode, ClipVertex};
 pub use crate::draw_call::DrawCall;
@@ -22,6 +22,7 @@ use crate::draw_call::{
     setup_draw, setup_triangle, tiles_of, Bins, ChunkBins, SetUp, SetupContext, SetupScratch, Shading,
 };
 use crate::setup::{project, ScreenTri};
+use crate::setup_batch::setup_projected4;
 use crate::tile::{Item, Tile, Work};
 use crate::Mesh;
 use glam::{Mat4, Vec3, Vec4};
@@ -575,28 +576,31 @@ impl Rasterizer {
     }
 
     /// Sets up the front faces of a box's triangles into the query arena. A box inside
-    /// the frustum skips the clipper, its corners projected once (as a draw's vertices).
+    /// the frustum skips the clipper, its corners projected once (as a draw's vertices)
+    /// and its twelve triangles set up four at a time.
     fn push_query_box(&mut self, b: &Aabb) {
         let c = b.clip_corners(&self.view_proj).map(|pos| ClipVertex { pos, attr: [0.0; 3] });
-        let inside = c.iter().all(|v| outcode(v.pos) == 0);
-        let projected = inside.then(|| c.map(|v| project(&v, self.width, self.height)));
+        let ctx = SetupContext { gbuffer: false, ..self.context(true) };
+        if c.iter().all(|v| outcode(v.pos) == 0) {
+            let p = c.map(|v| project(&v, self.width, self.height));
+            let tri = |t: usize| BOX_TRIANGLES[t].map(|i| &p[i]);
+            // Not drawn by an object or a draw call: what the one-at-a-time setup leaves.
+            let none = (u32::MAX, u32::MAX);
+            for t in (0..BOX_TRIANGLES.len()).step_by(4) {
+                let four = [tri(t), tri(t + 1), tri(t + 2), tri(t + 3)];
+                setup_projected4(four, ctx.width, ctx.height, ctx.cull_back, none, &mut self.query_tris);
+            }
+            return;
+        }
         // Query boxes do not count as drawn triangles.
         let mut uncounted = RasterStats::default();
-        let ctx = SetupContext { gbuffer: false, ..self.context(true) };
         let (mut poly, mut poly_projected) =
             (std::mem::take(&mut self.scratch.poly), std::mem::take(&mut self.scratch.poly_projected));
-        for q in BOX_QUADS {
-            for [i, j, k] in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-                let p = projected.as_ref().map(|p| [&p[i], &p[j], &p[k]]);
-                let (tri, tris) = ([&c[i], &c[j], &c[k]], &mut self.query_tris);
-                let clip = (&mut poly, &mut poly_projected);
-                setup_triangle(&ctx, tri, p, clip, &mut uncounted, |st, _, _| tris.push(st));
-            }
+        for [i, j, k] in BOX_TRIANGLES {
+            let (tri, tris) = ([&c[i], &c[j], &c[k]], &mut self.query_tris);
+            let clip = (&mut poly, &mut poly_projected);
+            setup_triangle(&ctx, tri, None, clip, &mut uncounted, |st, _, _| tris.push(st));
         }
         (self.scratch.poly, self.scratch.poly_projected) = (poly, poly_projected);
     }
 }
-
-/// Box faces as corner quads (bit 0 = x, bit 1 = y, bit 2 = z), counter-clockwise from
-/// outside, so back-face culling leaves the faces toward the eye.
-const BOX_QUADS: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];

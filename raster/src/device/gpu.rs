@@ -16,7 +16,7 @@
 //! argument or `VISLAB_ADAPTER`); with no adapter, [`GpuDevice::new`] says so.
 
 use super::{CpuWork, Device, FrameStats, QueryHandle, RenderState};
-use crate::aabb::Aabb;
+use crate::aabb::{Aabb, BOX_TRIANGLES};
 use crate::camera::Camera;
 use crate::scene::Scene;
 use glam::Mat4;
@@ -571,9 +571,6 @@ fn upload(device: &wgpu::Device, mesh: &crate::scene::Mesh) -> Option<Mesh> {
     })
 }
 
-/// The box corners of each face, as the CPU rasterizer's query draws them.
-const BOX_QUADS: [[usize; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
-
 impl Device for GpuDevice<'_> {
     fn begin_frame(&mut self, camera: &Camera, frame: u32) {
         self.drain();
@@ -626,10 +623,9 @@ impl Device for GpuDevice<'_> {
         let first_vertex = self.box_vertices.len() as u32;
         for b in boxes {
             let c = b.corners();
-            for q in BOX_QUADS {
-                for k in [0, 1, 2, 0, 2, 3] {
-                    self.box_vertices.push(c[q[k]].to_array());
-                }
+            // The triangles the CPU rasterizer's query draws.
+            for t in BOX_TRIANGLES {
+                self.box_vertices.extend(t.map(|i| c[i].to_array()));
             }
         }
         let index = self.next_query;
