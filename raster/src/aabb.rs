@@ -89,7 +89,7 @@ impl Aabb {
     /// The eight corners ([`Aabb::corners`]' order) transformed by `m` as points,
     /// bit for bit `m * corner.extend(1.0)`: that product sums its columns scaled by x,
     /// y, z and w in this order, so the six scaled columns are computed once and only
-    /// the sums are per corner (queries project every box this way, twice).
+    /// the sums are per corner (every query projects its boxes this way).
     pub fn clip_corners(&self, m: &Mat4) -> [Vec4; 8] {
         let x = [m.x_axis * self.min.x, m.x_axis * self.max.x];
         let y = [m.y_axis * self.min.y, m.y_axis * self.max.y];
