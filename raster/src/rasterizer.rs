@@ -423,7 +423,10 @@ impl Rasterizer {
     /// tiles whose farthest depth is nearer than the boxes' nearest point. Depths only
     /// decrease, so a tile's bound is valid even with draws still pending (and a tile
     /// without pending work is fresh: each run ends with a refresh). Boxes reaching
-    /// behind the near plane are never rejected here.
+    /// behind the near plane are never rejected here. The corners' depths are f32
+    /// quotients rounded to nearest, up to one f32 step above the bound their faces get
+    /// in setup (`setup::below`), so only a nearest depth beyond a tile's farthest one
+    /// rejects.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
         for b in boxes {
@@ -447,7 +450,7 @@ impl Rasterizer {
         let y1 = (((0.5 - lo.y * 0.5) * h).ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
         (y0 / TILE..=y1 / TILE).all(|ty| {
             let row = (ty * self.tiles_x + x0 / TILE) as usize..=(ty * self.tiles_x + x1 / TILE) as usize;
-            self.tiles[row].iter().all(|t| z_min >= t.z_max)
+            self.tiles[row].iter().all(|t| z_min > t.z_max)
         })
     }
 

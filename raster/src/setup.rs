@@ -127,6 +127,9 @@ pub struct ScreenTri {
     pub bbox: [i32; 4],
     /// NDC depth in [0, 1].
     pub z: Plane,
+    /// The vertices' nearest depth rounded down to f32 ([`below`]): no covered sample's
+    /// depth is nearer, so hierarchical z may reject the triangle where it is no nearer
+    /// than a tile's farthest depth.
     pub z_min: f32,
     /// The drawing object's id (what the id buffer receives).
     pub object: u32,
@@ -231,11 +234,26 @@ pub fn setup_projected(p: [&Projected; 3], width: u32, height: u32, cull_back: b
         edges,
         bbox,
         z: through(p).plane(z),
-        z_min: z[0].min(z[1]).min(z[2]) as f32,
+        z_min: below(z[0].min(z[1]).min(z[2])),
         object: u32::MAX,
         draw: u32::MAX,
         small,
     })
+}
+
+/// The largest f32 not above `d` (a depth, so `d ≥ 0`). A covered sample's depth is the
+/// f64 plane at its centre, which can lie a few f64 steps below the nearest vertex's
+/// depth, rounded to the nearest f32: where that vertex's depth lies just above a
+/// midpoint between two f32 values, the sample rounds down while the vertex rounds up,
+/// one f32 step nearer than the vertex rounded to nearest. Rounded down, the bound
+/// holds wherever the plane's rounding stays within half an f32 step.
+pub fn below(d: f64) -> f32 {
+    let f = d as f32;
+    if f as f64 > d {
+        f.next_down()
+    } else {
+        f
+    }
 }
 
 /// The planes through the three projected positions.
@@ -259,6 +277,45 @@ pub fn attr_planes(p: [&Projected; 3], v: [&ClipVertex; 3]) -> AttrPlanes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_covered_sample_is_nearer_than_the_nearest_depth() {
+        // The nearest vertex at a pixel centre, its depth a few f64 steps above a
+        // midpoint between two f32 values: rounded to nearest, about one triangle in a
+        // thousand had a covered sample one f32 step nearer than its bound.
+        let mut rng = crate::test_rng::Lcg::new(3);
+        let mut next = || rng.unit();
+        for case in 0..20_000 {
+            let v = (0.2 + 0.7 * next()) as f32;
+            let mid = (v as f64 + v.next_down() as f64) / 2.0;
+            let m = f64::from_bits(mid.to_bits() + 1 + (next() * 8.0) as u64);
+            let (px, py) = (20 + (next() * 20.0) as i64, 20 + (next() * 20.0) as i64);
+            let p0 = Projected { fx: px * ONE + HALF, fy: py * ONE + HALF, z: m };
+            let mut corner = || Projected {
+                fx: p0.fx + (next() * 3000.0) as i64 - 1500,
+                fy: p0.fy + (next() * 3000.0) as i64 - 1500,
+                z: m + next() * 1e-3,
+            };
+            let (p1, p2) = (corner(), corner());
+            let Ok(t) = setup_projected([&p0, &p1, &p2], 128, 128, false) else { continue };
+            for y in t.bbox[1]..t.bbox[3] {
+                for x in t.bbox[0]..t.bbox[2] {
+                    if t.edges.iter().all(|e| e.at(x, y) >= 0) {
+                        let z = t.z.at(x, y) as f32;
+                        assert!(z >= t.z_min, "case {case}: sample ({x}, {y}) at {z} nearer than {}", t.z_min);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn below_is_the_largest_f32_not_above() {
+        for d in [0.0, 0.25, 0.3, 1.0 / 3.0, 0.999_999_999, 1.0] {
+            let f = below(d);
+            assert!(f as f64 <= d && (f.next_up() as f64) > d, "{d}: {f}");
+        }
+    }
 
     #[test]
     fn the_range_over_a_rectangle_bounds_every_evaluated_sample() {

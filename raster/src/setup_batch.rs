@@ -362,7 +362,14 @@ mod avx2 {
         let za = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(v1, d2.1), _mm256_mul_pd(v2, d1.1)), inv_det);
         let zb = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(d1.0, v2), _mm256_mul_pd(d2.0, v1)), inv_det);
         let zc = _mm256_sub_pd(_mm256_sub_pd(z[0], _mm256_mul_pd(za, px[0])), _mm256_mul_pd(zb, py[0]));
-        let z_min = _mm256_cvtpd_ps(_mm256_min_pd(_mm256_min_pd(z[1], z[0]), z[2]));
+        // The nearest depth rounded down (`setup::below`): one f32 step back (the bits
+        // less one, depths being non-negative) where the nearest f32 lies above it.
+        let z_near = _mm256_min_pd(_mm256_min_pd(z[1], z[0]), z[2]);
+        let z_min = _mm256_cvtpd_ps(z_near);
+        let above = _mm256_castpd_si256(_mm256_cmp_pd(_mm256_cvtps_pd(z_min), z_near, _CMP_GT_OQ));
+        let above =
+            _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(above, _mm256_setr_epi32(0, 2, 4, 6, 0, 0, 0, 0)));
+        let z_min = _mm_castsi128_ps(_mm_add_epi32(_mm_castps_si128(z_min), above));
 
         // Each lane's nine edge coefficients (a, b, c of edges 0, 1, 2, the order of
         // `[Edge; 3]`) by two 4 × 4 transposes and one column.
