@@ -500,9 +500,13 @@ pub fn run(command: Command, memory_limit: u64) -> Result<()> {
                         if c.passes() { "" } else { "  FAIL" }
                     );
                     if !c.passes() {
-                        failed.push(format!("{name} (diff images in {})", dir.join("diff").display()));
+                        failed.push(name);
                     }
                 }
+            }
+            if !failed.is_empty() {
+                let images = failed.join(", ");
+                failed = vec![format!("{images} (diff images in {})", dir.join("diff").display())];
             }
             let figures = dir.join(crate::golden_figures::FILE);
             if bless {

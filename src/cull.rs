@@ -36,6 +36,9 @@ pub enum Algorithm {
 }
 
 impl Algorithm {
+    /// The names [`Algorithm::parse`] takes, in the order experiments run and report them.
+    pub const NAMES: [&'static str; 6] = ["vfc", "sw", "chc", "chcpp", "nohc", "opt"];
+
     /// [`Algorithm::parse`] in the default configuration: every CHC++ component, a
     /// visible-pixel threshold of 0 and table 4.2's batch size.
     pub fn named(name: &str) -> Result<Algorithm> {

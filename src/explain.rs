@@ -99,7 +99,7 @@ pub fn write_view(out: &OutDir, setup: &crate::cull::Setup<'_>, view: &str, fram
 Compare how many queries each algorithm spends, and where: CHC queries every hidden node, CHC++ covers hidden regions with few multi-queries.\n\
 multiqueries_chcpp.png: one colour per CHC++ multi-query.\nEach colour is one occlusion query over many previously invisible nodes (thesis fig. 4.2 right).\n";
     } else {
-        for n in ["vfc", "sw", "chc", "chcpp", "nohc", "opt"] {
+        for n in Algorithm::NAMES {
             let (stats, timeline, _) = trace_algorithm(setup, &Algorithm::named(n)?, frame)?;
             crate::gantt::save(
                 out,

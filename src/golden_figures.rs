@@ -25,9 +25,6 @@ use vislab_raster::device::ShaderMode;
 pub const WALKS: [(&str, &str); 3] =
     [("city", "city/street"), ("powerplant", "powerplant/walk"), ("office", "office/walk")];
 
-/// The culling algorithms, in their default configurations.
-pub const ALGORITHMS: [&str; 6] = ["vfc", "sw", "chc", "chcpp", "nohc", "opt"];
-
 /// Frames of each culling walkthrough, image size and cost profile.
 pub const FRAMES: u32 = 60;
 pub const WIDTH: u32 = 160;
@@ -74,7 +71,7 @@ fn sums(rows: &[FrameRow]) -> Value {
 
 /// `{path: {algorithm: {figure: value}}}` of the culling walkthroughs.
 fn culling() -> Result<Value> {
-    let algorithms = ALGORITHMS.iter().map(|a| Algorithm::named(a)).collect::<Result<Vec<Algorithm>>>()?;
+    let algorithms = Algorithm::NAMES.iter().map(|a| Algorithm::named(a)).collect::<Result<Vec<Algorithm>>>()?;
     let mut walks = Map::new();
     for (scene, path) in WALKS {
         let s = scenes::load(scene, Scale::Tiny, 1)?;
@@ -89,7 +86,7 @@ fn culling() -> Result<Value> {
             hierarchy: HierarchyParams::default(),
         };
         let (rows, _) = run(&setup, &algorithms, None, &indicatif::ProgressBar::hidden())?;
-        let per_algorithm = ALGORITHMS.iter().zip(&rows).map(|(a, r)| (a.to_string(), sums(r))).collect();
+        let per_algorithm = Algorithm::NAMES.iter().zip(&rows).map(|(a, r)| (a.to_string(), sums(r))).collect();
         walks.insert(path.to_string(), Value::Object(per_algorithm));
     }
     Ok(Value::Object(walks))

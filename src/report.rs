@@ -118,7 +118,7 @@ fn scene_section(out: &OutDir, plan: &Plan, flag: &str) -> Result<String> {
 }
 
 fn culling_section(out: &OutDir, plan: &Plan) -> Result<String> {
-    let names: Vec<String> = ["vfc", "sw", "chc", "chcpp", "nohc", "opt"].iter().map(|s| s.to_string()).collect();
+    let names: Vec<String> = Algorithm::NAMES.iter().map(|s| s.to_string()).collect();
     let specs = names.iter().map(|n| Algorithm::named(n)).collect::<Result<Vec<_>>>()?;
     let profile = crate::profiles::load("gf8800")?;
     let mut html = String::from(
