@@ -246,14 +246,12 @@ pub fn setup_projected(p: [&Projected; 3], width: u32, height: u32, cull_back: b
 /// depth, rounded to the nearest f32: where that vertex's depth lies just above a
 /// midpoint between two f32 values, the sample rounds down while the vertex rounds up,
 /// one f32 step nearer than the vertex rounded to nearest. Rounded down, the bound
-/// holds wherever the plane's rounding stays within half an f32 step.
+/// holds wherever the plane's rounding stays within half an f32 step. One step back is
+/// the bits less one (`f` is then above `d ≥ 0`, so positive): no branch, as the batched
+/// setup does it.
 pub fn below(d: f64) -> f32 {
     let f = d as f32;
-    if f as f64 > d {
-        f.next_down()
-    } else {
-        f
-    }
+    f32::from_bits(f.to_bits() - (f as f64 > d) as u32)
 }
 
 /// The planes through the three projected positions.
@@ -281,8 +279,8 @@ mod tests {
     #[test]
     fn no_covered_sample_is_nearer_than_the_nearest_depth() {
         // The nearest vertex at a pixel centre, its depth a few f64 steps above a
-        // midpoint between two f32 values: rounded to nearest, about one triangle in a
-        // thousand had a covered sample one f32 step nearer than its bound.
+        // midpoint between two f32 values: rounded to nearest, about one covered sample
+        // per thousand triangles lay one f32 step nearer than its triangle's bound.
         let mut rng = crate::test_rng::Lcg::new(3);
         let mut next = || rng.unit();
         for case in 0..20_000 {
