@@ -34,7 +34,7 @@ use rayon::prelude::*;
 pub const TILE: u32 = 128;
 /// The depth of pixels no draw has covered (the far plane); no drawn depth exceeds it,
 /// since the LESS test writes only depths nearer than what a pixel holds.
-pub(crate) const CLEAR_DEPTH: f32 = 1.0;
+pub const CLEAR_DEPTH: f32 = 1.0;
 /// Object id of pixels no draw has covered.
 pub const NO_OBJECT: u32 = u32::MAX;
 /// Marks a bin entry as a query (else it is a draw triangle).
@@ -225,7 +225,9 @@ impl Rasterizer {
         width as u64 * height as u64 * per_pixel
     }
 
-    /// Starts a frame: clears every buffer and forgets queries.
+    /// Starts a frame: clears every buffer and forgets queries. A tile's buffers are
+    /// cleared when it first runs (the clear then leaves them in cache for the draws
+    /// that follow) or when the frame is read, not here.
     pub fn begin_frame(&mut self, view: Mat4, projection: Mat4) {
         self.view = view;
         self.view_proj = projection * view;
@@ -238,7 +240,7 @@ impl Rasterizer {
         self.bins.iter_mut().for_each(Vec::clear);
         self.draws.clear();
         self.stats = RasterStats::default();
-        self.tiles.par_iter_mut().for_each(Tile::clear);
+        self.tiles.iter_mut().for_each(Tile::begin_frame);
     }
 
     /// Records a draw of `mesh` with object-to-world `model`; `previous_model` (for
@@ -535,6 +537,7 @@ impl Rasterizer {
     /// The frame's buffers, row-major (flushes).
     pub fn frame(&mut self) -> Frame {
         self.flush();
+        self.tiles.par_iter_mut().for_each(Tile::clear_buffers);
         let n = (self.width * self.height) as usize;
         let full = self.channels.gbuffer;
         let ids = self.channels.ids || full;

@@ -59,6 +59,9 @@ pub(crate) struct Tile {
     /// (draw, counts) for runs of triangles of one draw, in bin order.
     pub draw_counts: Vec<(u32, Counts)>,
     pub stats: RasterStats,
+    /// The buffers still hold an earlier frame: cleared when the tile first runs (while
+    /// the work that follows finds them in cache) or when the frame is read.
+    stale: bool,
 }
 
 /// What the tiles of one flush read.
@@ -117,29 +120,41 @@ impl Tile {
             query_counts: Vec::new(),
             draw_counts: Vec::new(),
             stats: RasterStats::default(),
+            stale: false,
         }
     }
 
-    /// Clears every buffer and bound for a new frame, keeping the allocations.
-    pub fn clear(&mut self) {
-        self.depth.fill(CLEAR_DEPTH);
+    /// Starts a new frame: the bounds and counters are reset now, the buffers by
+    /// [`Tile::clear_buffers`] before they are next read or written.
+    pub fn begin_frame(&mut self) {
         self.z_max = CLEAR_DEPTH;
         self.z_low = CLEAR_DEPTH;
         self.writes_since_refresh = 0;
         self.writes_since_max = 0;
         self.draws_since_refresh = 0;
+        self.query_counts.clear();
+        self.draw_counts.clear();
+        self.stats = RasterStats::default();
+        self.stale = true;
+    }
+
+    /// Clears the buffers left from an earlier frame, keeping the allocations.
+    pub fn clear_buffers(&mut self) {
+        if !self.stale {
+            return;
+        }
+        self.stale = false;
+        self.depth.fill(CLEAR_DEPTH);
         self.ids.fill(NO_OBJECT);
         self.linear_depth.fill(f32::INFINITY);
         self.normal.fill(Vec3::ZERO);
         self.material.fill(0);
         self.motion.fill(Vec3::ZERO);
-        self.query_counts.clear();
-        self.draw_counts.clear();
-        self.stats = RasterStats::default();
     }
 
     /// Executes `bin` in order.
     pub fn run(&mut self, bin: &[Item], work: &Work<'_>) {
+        self.clear_buffers();
         for (j, &Item { item, z_min }) in bin.iter().enumerate() {
             if let Some(ahead) = bin.get(j + PREFETCH_AHEAD) {
                 // One hidden by the bound as it is now will be hidden when it comes.

@@ -4,6 +4,7 @@
 use glam::{Mat4, Vec3, Vec4};
 use vislab_raster::block::Kernels;
 use vislab_raster::clip::{clip_triangle, guard, ClipVertex};
+use vislab_raster::rasterizer::{CLEAR_DEPTH, NO_OBJECT};
 use vislab_raster::setup::setup;
 use vislab_raster::{Aabb, Camera, Channels, Counts, DrawCall, Mesh, QueryMode, RasterStats, Rasterizer};
 
@@ -393,6 +394,39 @@ fn any_mode_agrees_with_count_mode() {
     assert_eq!(res[3], 1);
     assert_eq!(res[4], res[2], "a multi-query counts its boxes together");
     assert!(r.stats().hiz_rejects > 0, "the hidden box should be rejected by hierarchical z");
+}
+
+/// A frame that draws only in some tiles reads as cleared everywhere else, and a query in
+/// a tile the new frame has not drawn in counts against the clear depth, not against the
+/// frame before (the tiles clear their buffers lazily).
+#[test]
+fn a_new_frame_keeps_nothing_of_the_one_before() {
+    let mut rng = Rng(9);
+    let (w, h) = (320, 240);
+    let mut r = Rasterizer::new(w, h, Channels { ids: true, gbuffer: false });
+    r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
+    r.draw(&screen_grid(8, 0.5, &mut rng), &Mat4::IDENTITY, None, 1, 0, false);
+    assert!(r.frame().ids.iter().all(|&i| i == 1));
+    let corner = Mesh {
+        positions: vec![Vec3::new(-1.0, -1.0, 0.5), Vec3::new(-0.9, -1.0, 0.5), Vec3::new(-1.0, -0.9, 0.5)],
+        triangles: vec![[0, 1, 2]],
+    };
+    let far_side = Aabb::new(Vec3::new(0.2, 0.2, 0.9), Vec3::new(0.8, 0.8, 0.95));
+    for _ in 0..2 {
+        r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
+        r.draw(&corner, &Mat4::IDENTITY, None, 2, 0, false);
+        let q = r.query(&[far_side], QueryMode::Count);
+        let n = r.query_counts(q);
+        assert!(n.covered > 1000);
+        assert_eq!(n.passed, n.covered, "the box is in front of the clear depth only");
+        let f = r.frame();
+        let drawn = r.stats().written;
+        assert!(drawn > 0);
+        assert_eq!(f.ids.iter().filter(|&&i| i == 2).count() as u64, drawn);
+        assert!(f.ids.iter().all(|&i| i == 2 || i == NO_OBJECT), "ids of the frame before");
+        let cleared = f.depth.iter().filter(|&&z| z == CLEAR_DEPTH).count() as u64;
+        assert_eq!(cleared + drawn, (w * h) as u64, "depths of the frame before");
+    }
 }
 
 proptest::proptest! {
