@@ -97,8 +97,8 @@ pub enum Command {
         /// raster: run only the workloads whose name contains this text.
         #[arg(long, default_value = "")]
         only: String,
-        /// raster: the block kernels to draw with, scalar, avx2 or avx512 (default: the
-        /// fastest this CPU runs; every set gives the same images).
+        /// raster: the block kernels to draw with, scalar, avx2 or avx512 (default: avx2
+        /// where the CPU has it, else scalar; every set gives the same images).
         #[arg(long)]
         kernels: Option<String>,
     },

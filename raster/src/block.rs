@@ -159,9 +159,13 @@ enum Isa {
 }
 
 impl Kernels {
-    /// The fastest kernels this CPU runs.
+    /// The kernels drawing uses by default: AVX2 where the CPU has it, else the scalar
+    /// twins. The AVX-512 set (`--kernels avx512`) is not the default: it has none of the
+    /// AVX2 set's later steps (the fill path's and the tall blocks' column walks), and no
+    /// machine of this project with AVX-512 has timed the two since.
     pub fn detect() -> Kernels {
-        *Kernels::available().last().expect("the scalar kernels run everywhere")
+        let all = Kernels::available();
+        all.iter().copied().find(|k| k.name() == "avx2").unwrap_or(all[0])
     }
 
     /// The set's name: `scalar`, `avx2` or `avx512`.
