@@ -426,9 +426,11 @@ impl Rasterizer {
     /// decrease, so a tile's bound is valid even with draws still pending (and a tile
     /// without pending work is fresh: each run ends with a refresh). Boxes reaching
     /// behind the near plane are never rejected here. The corners' depths are f32
-    /// quotients rounded to nearest, up to one f32 step above the bound their faces get
-    /// in setup (`setup::below`), so only a nearest depth beyond a tile's farthest one
-    /// rejects.
+    /// quotients rounded to nearest; the bound their faces get in setup
+    /// (`Plane::nearest`) lies below them by the planes' rounding, so only a nearest
+    /// depth beyond a tile's farthest one rejects. That step of one f32 covers the
+    /// rounding of any face but the thinnest slivers (a face nearly edge-on whose
+    /// plane's slope reaches about 10⁴ per pixel), where it is not proven.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
         for b in boxes {

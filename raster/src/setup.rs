@@ -27,7 +27,13 @@ impl Plane {
     /// `a·x + row(py)`, the order the span kernels use, so every path agrees bit for bit.
     #[inline(always)]
     pub fn at(&self, px: i32, py: i32) -> f64 {
-        self.a * (px as f64 + 0.5) + self.row(py)
+        self.value(px as f64 + 0.5, py as f64 + 0.5)
+    }
+
+    /// The value at the point (`x`, `y`) in pixels, evaluated as [`Plane::at`] does.
+    #[inline(always)]
+    pub fn value(&self, x: f64, y: f64) -> f64 {
+        self.a * x + (self.b * y + self.c)
     }
 
     /// Bounds `(lo, hi)` of [`Plane::at`] over the pixel centres of the rectangle
@@ -48,7 +54,32 @@ impl Plane {
     pub fn row(&self, py: i32) -> f64 {
         self.b * (py as f64 + 0.5) + self.c
     }
+
+    /// A lower bound, as f32, of the value rounded to f32 at every pixel centre inside
+    /// the triangle with corners at `x`, `y` (pixels) on a `width` × `height` screen.
+    ///
+    /// Evaluated as [`Plane::at`] does, with three roundings, a value at a point whose
+    /// coordinates are at most X and Y in magnitude lies within 3u·M of the exact
+    /// plane, M = |a|·X + |b|·Y + |c| (u = 2⁻⁵³, to first order). The exact plane is
+    /// linear, so over the triangle it is no lower than at a corner: a covered sample's
+    /// value is at least the least corner value as evaluated, less 6u·M for the two
+    /// evaluations. [`NEAREST_SLACK`]·M covers that and the bound's own roundings, and
+    /// rounding to the nearest f32 keeps the order. The vertices' depths are not used: a
+    /// plane through them can miss them by far more where its terms nearly cancel
+    /// (slivers), and a depth that is an f32 already (0 at the near plane) leaves the
+    /// samples around it no room to round.
+    #[inline(always)]
+    pub fn nearest(&self, x: [f64; 3], y: [f64; 3], width: u32, height: u32) -> f32 {
+        let extent = |v: [f64; 3], size: u32| v[0].abs().max(v[1].abs()).max(v[2].abs()).max(size as f64);
+        let m = self.a.abs() * extent(x, width) + self.b.abs() * extent(y, height) + self.c.abs();
+        let corners = self.value(x[0], y[0]).min(self.value(x[1], y[1])).min(self.value(x[2], y[2]));
+        (corners - m * NEAREST_SLACK) as f32
+    }
 }
+
+/// What [`Plane::nearest`] subtracts per unit of M: 2⁻⁴⁹, above the 6u = 6·2⁻⁵³ of two
+/// evaluations with room for the bound's own roundings.
+pub const NEAREST_SLACK: f64 = 1.0 / (1u64 << 49) as f64;
 
 /// `(a, b)` as (lesser, greater).
 #[inline(always)]
@@ -127,9 +158,9 @@ pub struct ScreenTri {
     pub bbox: [i32; 4],
     /// NDC depth in [0, 1].
     pub z: Plane,
-    /// The vertices' nearest depth rounded down to f32 ([`below`]): no covered sample's
-    /// depth is nearer, so hierarchical z may reject the triangle where it is no nearer
-    /// than a tile's farthest depth.
+    /// A bound no covered sample's depth is nearer than ([`Plane::nearest`]), so
+    /// hierarchical z may reject the triangle where it is no nearer than a tile's
+    /// farthest depth.
     pub z_min: f32,
     /// The drawing object's id (what the id buffer receives).
     pub object: u32,
@@ -230,41 +261,31 @@ pub fn setup_projected(p: [&Projected; 3], width: u32, height: u32, cull_back: b
         return Err(Rejected::Offscreen);
     }
     let small = crate::block::is_small(hi_x - lo_x, hi_y - lo_y, SUBPIXEL_BITS);
+    let (px, py) = pixels(p);
+    let plane = Planes::new(px, py).plane(z);
     Ok(ScreenTri {
         edges,
         bbox,
-        z: through(p).plane(z),
-        z_min: below(z[0].min(z[1]).min(z[2])),
+        z: plane,
+        z_min: plane.nearest(px, py, width, height),
         object: u32::MAX,
         draw: u32::MAX,
         small,
     })
 }
 
-/// The largest f32 not above `d` (a depth, so `d ≥ 0`). A covered sample's depth is the
-/// f64 plane at its centre, which can lie a few f64 steps below the nearest vertex's
-/// depth, rounded to the nearest f32: where that vertex's depth lies just above a
-/// midpoint between two f32 values, the sample rounds down while the vertex rounds up,
-/// one f32 step nearer than the vertex rounded to nearest. Rounded down, the bound
-/// holds wherever the plane's rounding stays within half an f32 step. One step back is
-/// the bits less one (`f` is then above `d ≥ 0`, so positive): no branch, as the batched
-/// setup does it.
-pub fn below(d: f64) -> f32 {
-    let f = d as f32;
-    f32::from_bits(f.to_bits() - (f as f64 > d) as u32)
-}
-
-/// The planes through the three projected positions.
+/// The three projected positions in pixels (exact: fixed point over a power of two).
 #[inline(always)]
-fn through(p: [&Projected; 3]) -> Planes {
+fn pixels(p: [&Projected; 3]) -> ([f64; 3], [f64; 3]) {
     let to_pixels = 1.0 / ONE as f64;
-    Planes::new(p.map(|p| p.fx as f64 * to_pixels), p.map(|p| p.fy as f64 * to_pixels))
+    (p.map(|p| p.fx as f64 * to_pixels), p.map(|p| p.fy as f64 * to_pixels))
 }
 
 /// The G-buffer's attribute planes of a triangle set up from the projections `p` of
 /// the vertices `v` (only G-buffer draws need them, so depth and id draws skip them).
 pub fn attr_planes(p: [&Projected; 3], v: [&ClipVertex; 3]) -> AttrPlanes {
-    let through = through(p);
+    let (px, py) = pixels(p);
+    let through = Planes::new(px, py);
     let inv_w = [1.0 / v[0].pos.w as f64, 1.0 / v[1].pos.w as f64, 1.0 / v[2].pos.w as f64];
     AttrPlanes {
         inv_w: through.plane(inv_w),
@@ -308,11 +329,46 @@ mod tests {
     }
 
     #[test]
-    fn below_is_the_largest_f32_not_above() {
-        for d in [0.0, 0.25, 0.3, 1.0 / 3.0, 0.999_999_999, 1.0] {
-            let f = below(d);
-            assert!(f as f64 <= d && (f.next_up() as f64) > d, "{d}: {f}");
+    fn no_covered_sample_is_nearer_than_the_bound_at_the_near_plane_or_on_slivers() {
+        // A corner at a pixel centre on the near plane (depth 0, an f32 already, so the
+        // samples around it have no room to round), the far side a thin sliver with a
+        // steep plane. Of the 71,540 covered samples, 3,594 lay nearer than the least
+        // vertex depth rounded to nearest, 1,515 nearer than the least corner value as
+        // evaluated without the slack for the evaluations' rounding.
+        let mut rng = crate::test_rng::Lcg::new(7);
+        let mut next = || rng.unit();
+        let (mut samples, mut nearest_at_zero) = (0, 0);
+        for case in 0..20_000 {
+            let p0 = Projected {
+                fx: (next() * 1900.0) as i64 * ONE + HALF,
+                fy: (next() * 1000.0) as i64 * ONE + HALF,
+                z: 0.0,
+            };
+            let (dx, dy) = ((next() - 0.5) * 4000.0, (next() - 0.5) * 4000.0);
+            // Every other triangle with its first edge on the near plane and diagonal
+            // through pixel centres: the samples on it evaluate to the planes' rounding
+            // around depth 0, some below both corners.
+            let p1 = if case % 2 == 0 {
+                Projected { fx: p0.fx + dx as i64, fy: p0.fy + dy as i64, z: next() }
+            } else {
+                let k = (dx / 256.0) as i64;
+                Projected { fx: p0.fx + k * ONE, fy: p0.fy + k * ONE * [1, -1][case % 4 / 2], z: 0.0 }
+            };
+            let (t, off) = (next(), (next() * 600.0) as i64 - 300);
+            let p2 = Projected { fx: p0.fx + (dx * t) as i64 + off, fy: p0.fy + (dy * t) as i64 - off, z: next() };
+            let Ok(st) = setup_projected([&p0, &p1, &p2], 1920, 1080, false) else { continue };
+            for y in st.bbox[1]..st.bbox[3] {
+                for x in st.bbox[0]..st.bbox[2] {
+                    if st.edges.iter().all(|e| e.at(x, y) >= 0) {
+                        let z = st.z.at(x, y) as f32;
+                        assert!(z >= st.z_min, "case {case}: sample ({x}, {y}) at {z} nearer than {}", st.z_min);
+                        samples += 1;
+                        nearest_at_zero += (z == 0.0) as u32;
+                    }
+                }
+            }
         }
+        assert!(samples > 50_000 && nearest_at_zero > 5000, "{samples} samples, {nearest_at_zero} at depth 0");
     }
 
     #[test]

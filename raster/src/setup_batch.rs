@@ -80,7 +80,7 @@ pub fn setup_appending(
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
-    use crate::setup::Plane;
+    use crate::setup::{Plane, NEAREST_SLACK};
     use std::arch::x86_64::*;
 
     /// Positions must lie in `[0, 2^24]` (fixed point) so that differences and their
@@ -132,6 +132,25 @@ mod avx2 {
     #[inline(always)]
     unsafe fn max(a: __m256i, b: __m256i) -> __m256i {
         _mm256_blendv_epi8(b, a, _mm256_cmpgt_epi64(a, b))
+    }
+
+    /// |v| of each lane.
+    #[inline(always)]
+    unsafe fn magnitude(v: __m256d) -> __m256d {
+        _mm256_andnot_pd(_mm256_set1_pd(-0.0), v)
+    }
+
+    /// The greatest magnitude of three corners' coordinates, and at least `size`.
+    #[inline(always)]
+    unsafe fn extent(v: [__m256d; 3], size: u32) -> __m256d {
+        let m = _mm256_max_pd(_mm256_max_pd(magnitude(v[0]), magnitude(v[1])), magnitude(v[2]));
+        _mm256_max_pd(m, _mm256_set1_pd(size as f64))
+    }
+
+    /// `Plane::value` of each lane's plane at its point (x, y).
+    #[inline(always)]
+    unsafe fn plane_value(a: __m256d, b: __m256d, c: __m256d, x: __m256d, y: __m256d) -> __m256d {
+        _mm256_add_pd(_mm256_mul_pd(a, x), _mm256_add_pd(_mm256_mul_pd(b, y), c))
     }
 
     /// Exact f64 values of 64-bit lanes below 2^31.
@@ -362,14 +381,20 @@ mod avx2 {
         let za = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(v1, d2.1), _mm256_mul_pd(v2, d1.1)), inv_det);
         let zb = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(d1.0, v2), _mm256_mul_pd(d2.0, v1)), inv_det);
         let zc = _mm256_sub_pd(_mm256_sub_pd(z[0], _mm256_mul_pd(za, px[0])), _mm256_mul_pd(zb, py[0]));
-        // The nearest depth rounded down (`setup::below`): one f32 step back (the bits
-        // less one, depths being non-negative) where the nearest f32 lies above it.
-        let z_near = _mm256_min_pd(_mm256_min_pd(z[1], z[0]), z[2]);
-        let z_min = _mm256_cvtpd_ps(z_near);
-        let above = _mm256_castpd_si256(_mm256_cmp_pd(_mm256_cvtps_pd(z_min), z_near, _CMP_GT_OQ));
-        let above =
-            _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(above, _mm256_setr_epi32(0, 2, 4, 6, 0, 0, 0, 0)));
-        let z_min = _mm_castsi128_ps(_mm_add_epi32(_mm_castps_si128(z_min), above));
+        // The bound no covered sample is nearer than (`Plane::nearest`): the least corner
+        // value as evaluated, less M·2⁻⁴⁹, rounded to the nearest f32.
+        let m = _mm256_add_pd(
+            _mm256_add_pd(
+                _mm256_mul_pd(magnitude(za), extent(px, width)),
+                _mm256_mul_pd(magnitude(zb), extent(py, height)),
+            ),
+            magnitude(zc),
+        );
+        let corners = _mm256_min_pd(
+            _mm256_min_pd(plane_value(za, zb, zc, px[0], py[0]), plane_value(za, zb, zc, px[1], py[1])),
+            plane_value(za, zb, zc, px[2], py[2]),
+        );
+        let z_min = _mm256_cvtpd_ps(_mm256_sub_pd(corners, _mm256_mul_pd(m, _mm256_set1_pd(NEAREST_SLACK))));
 
         // Each lane's nine edge coefficients (a, b, c of edges 0, 1, 2, the order of
         // `[Edge; 3]`) by two 4 × 4 transposes and one column.
@@ -509,13 +534,15 @@ mod tests {
         let mut rng = crate::test_rng::Lcg::new(5);
         let mut next = |n: i64| rng.high().rem_euclid(n);
         let (w, h) = (1920u32, 1080u32);
-        let mut accepted = 0;
+        let (mut accepted, mut negative) = (0, 0);
         for case in 0..4000 {
             let corner = |next: &mut dyn FnMut(i64) -> i64, base: (i64, i64), size: i64| {
-                // Repeated corners and shared lines too (degenerate), and exact depths.
+                // Repeated corners and shared lines too (degenerate), exact depths, and
+                // corners on the near plane (whose bound can be negative).
                 let fx = (base.0 + next(2 * size + 1) - size).clamp(0, w as i64 * 256);
                 let fy = (base.1 + next(2 * size + 1) - size).clamp(0, h as i64 * 256);
-                Projected { fx, fy, z: next(1 << 20) as f64 / (1 << 20) as f64 }
+                let z = if next(8) == 0 { 0.0 } else { next(1 << 20) as f64 / (1 << 20) as f64 };
+                Projected { fx, fy, z }
             };
             let tris: Vec<[Projected; 3]> = (0..4)
                 .map(|_| {
@@ -543,10 +570,12 @@ mod tests {
                     assert_eq!((appended, culled), (&want.0[..], Some(want.1)), "case {case}, cull {cull}");
                 }
                 accepted += want.0.len() as u32;
+                negative += want.0.iter().filter(|t| t.z_min < 0.0).count();
             }
         }
-        // Many lanes are real triangles, not rejections.
+        // Many lanes are real triangles, not rejections, some with a negative bound.
         assert!(accepted > 5000, "{accepted}");
+        assert!(negative > 100, "{negative}");
     }
 
     #[test]
