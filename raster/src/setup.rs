@@ -333,8 +333,9 @@ mod tests {
         // A corner at a pixel centre on the near plane (depth 0, an f32 already, so the
         // samples around it have no room to round), the far side a thin sliver with a
         // steep plane. Of the 71,540 covered samples, 3,594 lay nearer than the least
-        // vertex depth rounded to nearest, 1,515 nearer than the least corner value as
-        // evaluated without the slack for the evaluations' rounding.
+        // vertex depth rounded down (the bound before `Plane::nearest`; rounded to
+        // nearest, the same), 1,515 nearer than the least corner value as evaluated
+        // without the slack for the evaluations' rounding.
         let mut rng = crate::test_rng::Lcg::new(7);
         let mut next = || rng.unit();
         let (mut samples, mut nearest_at_zero) = (0, 0);
