@@ -429,8 +429,8 @@ impl Rasterizer {
     /// quotients rounded to nearest; the bound their faces get in setup
     /// (`Plane::nearest`) lies below them by the planes' rounding, so only a nearest
     /// depth beyond a tile's farthest one rejects. That step of one f32 covers the
-    /// rounding of any face but the thinnest slivers (a face nearly edge-on whose
-    /// plane's slope reaches about 10⁴ per pixel), where it is not proven.
+    /// planes' rounding except, by an estimate of it (not proven), on the thinnest
+    /// slivers: a face nearly edge-on whose depth changes by about 10⁴ a pixel.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
         for b in boxes {

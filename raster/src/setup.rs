@@ -317,15 +317,23 @@ mod tests {
             };
             let (p1, p2) = (corner(), corner());
             let Ok(t) = setup_projected([&p0, &p1, &p2], 128, 128, false) else { continue };
-            for y in t.bbox[1]..t.bbox[3] {
-                for x in t.bbox[0]..t.bbox[2] {
-                    if t.edges.iter().all(|e| e.at(x, y) >= 0) {
-                        let z = t.z.at(x, y) as f32;
-                        assert!(z >= t.z_min, "case {case}: sample ({x}, {y}) at {z} nearer than {}", t.z_min);
-                    }
+            covered_depths_above_the_bound(&t, case);
+        }
+    }
+
+    /// Checks every sample `t` covers against its bound; returns their depths.
+    fn covered_depths_above_the_bound(t: &ScreenTri, case: usize) -> Vec<f32> {
+        let mut depths = vec![];
+        for y in t.bbox[1]..t.bbox[3] {
+            for x in t.bbox[0]..t.bbox[2] {
+                if t.edges.iter().all(|e| e.at(x, y) >= 0) {
+                    let z = t.z.at(x, y) as f32;
+                    assert!(z >= t.z_min, "case {case}: sample ({x}, {y}) at {z} nearer than {}", t.z_min);
+                    depths.push(z);
                 }
             }
         }
+        depths
     }
 
     #[test]
@@ -358,16 +366,9 @@ mod tests {
             let (t, off) = (next(), (next() * 600.0) as i64 - 300);
             let p2 = Projected { fx: p0.fx + (dx * t) as i64 + off, fy: p0.fy + (dy * t) as i64 - off, z: next() };
             let Ok(st) = setup_projected([&p0, &p1, &p2], 1920, 1080, false) else { continue };
-            for y in st.bbox[1]..st.bbox[3] {
-                for x in st.bbox[0]..st.bbox[2] {
-                    if st.edges.iter().all(|e| e.at(x, y) >= 0) {
-                        let z = st.z.at(x, y) as f32;
-                        assert!(z >= st.z_min, "case {case}: sample ({x}, {y}) at {z} nearer than {}", st.z_min);
-                        samples += 1;
-                        nearest_at_zero += (z == 0.0) as u32;
-                    }
-                }
-            }
+            let depths = covered_depths_above_the_bound(&st, case);
+            samples += depths.len();
+            nearest_at_zero += depths.iter().filter(|&&z| z == 0.0).count();
         }
         assert!(samples > 50_000 && nearest_at_zero > 5000, "{samples} samples, {nearest_at_zero} at depth 0");
     }
