@@ -10,6 +10,7 @@ use crate::setup_batch::{setup_appending, setup_projected4, transform_classify_p
 use crate::tile::Item;
 use crate::Mesh;
 use glam::{Mat4, Vec3};
+use std::ops::Range;
 
 /// Per-triangle data a G-buffer write needs.
 #[derive(Clone, Copy, Debug)]
@@ -126,14 +127,15 @@ impl SetUp {
     }
 }
 
-/// Transforms a draw call's vertices and sets up its triangles into `out`.
-/// `on_chunk(tris, first)` is called whenever triangles from `first` on are new (every
-/// [`SETUP_CHUNK`] of the mesh's triangles and at the end).
+/// Transforms a draw call's vertices and sets up the triangles `part` of its mesh into
+/// `out`. `on_chunk(tris, first)` is called whenever triangles from `first` on are new
+/// (every [`SETUP_CHUNK`] of the part's triangles and at the end).
 // Inlined into its two callers, as when they shared a module (4 instructions a triangle).
 #[inline]
 pub(crate) fn setup_draw(
     ctx: &SetupContext,
     call: &DrawCall<'_>,
+    part: Range<usize>,
     draw: u32,
     scratch: &mut SetupScratch,
     out: &mut SetUp,
@@ -144,11 +146,16 @@ pub(crate) fn setup_draw(
     scratch.verts.clear();
     scratch.outcodes.clear();
     scratch.projected.clear();
+    let triangles = &mesh.triangles[part.clone()];
+    // The scratch arrays hold the vertices from `base` on: a later part of a large mesh
+    // starts with its own least vertex, not with the mesh's first.
+    let base = if part.start == 0 { 0 } else { triangles.iter().flatten().copied().min().unwrap_or(0) };
+    let positions = &mesh.positions[(base as usize).min(mesh.positions.len())..];
     let mut first = out.tris.len();
     // Triangles inside the frustum wait to be set up four at a time (depth and id draws;
     // G-buffer draws, which need each triangle's attributes, take them one by one).
     let mut pending = Pending::default();
-    for (n, t) in mesh.triangles.iter().enumerate() {
+    for (n, t) in triangles.iter().enumerate() {
         if n % SETUP_CHUNK == 0 {
             pending.flush(ctx, &scratch.projected, call.object, draw, out);
             if out.tris.len() > first {
@@ -156,18 +163,20 @@ pub(crate) fn setup_draw(
                 first = out.tris.len();
             }
         }
+        // No index is below `base`, the least of them.
+        let t = &t.map(|i| i - base);
         let top = t[0].max(t[1]).max(t[2]) as usize;
-        if top >= mesh.positions.len() {
+        if top >= positions.len() {
             out.stats.nan_triangles += 1;
             continue;
         }
         // Vertices are transformed as the triangles first reach them, a chunk at a time,
         // so that with the usual ascending indices they are still in cache when used.
         if top >= scratch.verts.len() {
-            let end = (top + 1).next_multiple_of(VERTEX_CHUNK).min(mesh.positions.len());
+            let end = (top + 1).next_multiple_of(VERTEX_CHUNK).min(positions.len());
             let start = scratch.verts.len();
             transform_classify_project(
-                &mesh.positions[start..end],
+                &positions[start..end],
                 &mvp,
                 (ctx.width, ctx.height),
                 &mut scratch.verts,
@@ -175,7 +184,7 @@ pub(crate) fn setup_draw(
                 &mut scratch.projected,
             );
             if let (Some(prev), true) = (call.previous, ctx.gbuffer) {
-                for (v, &p) in scratch.verts[start..].iter_mut().zip(&mesh.positions[start..end]) {
+                for (v, &p) in scratch.verts[start..].iter_mut().zip(&positions[start..end]) {
                     v.attr = (prev.transform_point3(p) - model.transform_point3(p)).to_array();
                 }
             }
@@ -203,7 +212,7 @@ pub(crate) fn setup_draw(
         // and the vertices' projections are those computed with their transforms.
         let projected = inside.then(|| t.map(|i| &scratch.projected[i as usize]));
         let normal = if ctx.gbuffer {
-            let [a, b, c] = t.map(|i| model.transform_point3(mesh.positions[i as usize]));
+            let [a, b, c] = t.map(|i| model.transform_point3(positions[i as usize]));
             (b - a).cross(c - a).normalize_or_zero()
         } else {
             Vec3::ZERO

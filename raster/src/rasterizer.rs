@@ -115,6 +115,42 @@ pub(crate) struct Query {
     counts: Counts,
 }
 
+/// Triangles of one part of a draw call set up by one task: a mesh with more is cut into
+/// parts, so that a single large draw is set up on every thread too.
+const PART: usize = 4096;
+
+/// Calls a chunk of [`Rasterizer::draw_many`] sets up at most (unless one is cut).
+const CHUNK_CALLS: usize = 32;
+
+/// Triangles `tris` of call `call`, set up by one task.
+struct Part {
+    call: usize,
+    tris: std::ops::Range<usize>,
+}
+
+/// The parts of `calls` in order, and the chunks of parts each task sets up: up to
+/// [`CHUNK_CALLS`] parts, fewer once they have [`PART`] triangles.
+fn parts_and_chunks(calls: &[DrawCall<'_>]) -> (Vec<Part>, Vec<std::ops::Range<usize>>) {
+    let mut parts = Vec::with_capacity(calls.len());
+    for (call, c) in calls.iter().enumerate() {
+        let n = c.mesh.triangles.len();
+        parts.extend((0..n.div_ceil(PART).max(1)).map(|k| Part { call, tris: k * PART..((k + 1) * PART).min(n) }));
+    }
+    let mut chunks = Vec::new();
+    let (mut start, mut tris) = (0, 0);
+    for (j, part) in parts.iter().enumerate() {
+        tris += part.tris.len();
+        if j + 1 - start == CHUNK_CALLS || tris >= PART {
+            chunks.push(start..j + 1);
+            (start, tris) = (j + 1, 0);
+        }
+    }
+    if start < parts.len() {
+        chunks.push(start..parts.len());
+    }
+    (parts, chunks)
+}
+
 /// The rasterizer; see the module documentation.
 pub struct Rasterizer {
     width: u32,
@@ -254,9 +290,13 @@ impl Rasterizer {
         material: u32,
         cull_back: bool,
     ) -> DrawId {
+        let call = DrawCall { mesh, model: *model, previous: previous_model.copied(), object, material };
+        // A large mesh is set up in parts on every thread, as `draw_many` sets up calls.
+        if mesh.triangles.len() > PART && rayon::current_num_threads() > 1 {
+            return self.draw_many(&[call], cull_back)[0];
+        }
         let draw = DrawId(self.draws.len() as u32);
         self.draws.push(Counts::default());
-        let call = DrawCall { mesh, model: *model, previous: previous_model.copied(), object, material };
         let ctx = self.context(cull_back);
         // Set up straight into the frame's arena and bin each chunk while it is in cache.
         let mut out = SetUp {
@@ -265,7 +305,8 @@ impl Rasterizer {
             stats: RasterStats::default(),
         };
         let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
-        setup_draw(&ctx, &call, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first));
+        let all = 0..mesh.triangles.len();
+        setup_draw(&ctx, &call, all, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first));
         self.draw_tris = out.tris;
         self.shading = out.shading;
         self.stats += out.stats;
@@ -278,30 +319,29 @@ impl Rasterizer {
         let base = self.draws.len() as u32;
         self.draws.extend(calls.iter().map(|_| Counts::default()));
         let ctx = self.context(cull_back);
+        let (parts, chunks) = parts_and_chunks(calls);
         // The chunks' buffers are kept from frame to frame: allocated anew, they cost page
         // faults, reallocation copies and frees in every frame.
         let mut pool = std::mem::take(&mut self.setups);
-        let n = calls.len().div_ceil(32);
+        let n = chunks.len();
         if pool.len() < n {
             pool.resize_with(n, Default::default);
         }
         let (tiles, tiles_x) = (self.tiles.len(), self.tiles_x);
-        calls.par_chunks(32).zip(pool[..n].par_iter_mut()).enumerate().for_each(
-            |(c, (chunk, (out, scratch, local)))| {
-                out.clear();
-                local.clear(tiles);
-                // Binned as set up, while the triangles are in this thread's cache (the
-                // G-buffer path bins in `distribute`).
-                let mut bins = Bins { bins: &mut local.bins, dirty: &mut local.touched, tiles_x };
-                for (i, call) in chunk.iter().enumerate() {
-                    setup_draw(&ctx, call, base + (c * 32 + i) as u32, scratch, out, |tris, first| {
-                        if !ctx.gbuffer {
-                            bins.add(tris, first)
-                        }
-                    });
-                }
-            },
-        );
+        chunks.par_iter().zip(pool[..n].par_iter_mut()).for_each(|(chunk, (out, scratch, local))| {
+            out.clear();
+            local.clear(tiles);
+            // Binned as set up, while the triangles are in this thread's cache (the
+            // G-buffer path bins in `distribute`).
+            let mut bins = Bins { bins: &mut local.bins, dirty: &mut local.touched, tiles_x };
+            for Part { call, tris } in &parts[chunk.clone()] {
+                setup_draw(&ctx, &calls[*call], tris.clone(), base + *call as u32, scratch, out, |tris, first| {
+                    if !ctx.gbuffer {
+                        bins.add(tris, first)
+                    }
+                });
+            }
+        });
         if self.channels.gbuffer {
             for (out, _, _) in &mut pool[..n] {
                 self.distribute(out);

@@ -519,3 +519,39 @@ fn draw_many_gives_what_drawing_one_call_after_the_other_gives() {
         assert!(draw_calls_frame(&meshes, true, threads) == one_by_one, "draw_many on {threads} threads");
     }
 }
+
+#[test]
+fn a_large_draw_set_up_in_parts_on_two_threads_gives_what_one_thread_gives() {
+    let mut rng = Rng(23);
+    // Meshes of many parts (the rasterizer cuts at 4,096 triangles) whose triangles share
+    // vertices out of order, so a part's least vertex is not where it starts; a few
+    // indices are out of range and a few vertices NaN.
+    let meshes: Vec<Mesh> = (0..3)
+        .map(|_| {
+            let n = 9_000usize;
+            let centre = |rng: &mut Rng| Vec3::new(rng.f() * 16.0 - 8.0, rng.f() * 10.0 - 4.0, rng.f() * 22.0 - 12.0);
+            let mut positions: Vec<Vec3> = Vec::with_capacity(3 * n);
+            for k in 0..n {
+                let c = if k % 4 == 0 { centre(&mut rng) } else { *positions.last().unwrap() };
+                positions.push(c + Vec3::new(rng.f(), rng.f(), rng.f()) * 0.8);
+            }
+            for _ in 0..5 {
+                let i = (rng.f() * n as f32) as usize;
+                positions[i] = Vec3::NAN;
+            }
+            let triangles = (0..2 * n)
+                .map(|t| {
+                    let near =
+                        |rng: &mut Rng| ((t / 2) as f32 + rng.f() * 60.0 - 30.0).clamp(0.0, n as f32 - 1.0) as u32;
+                    let out = if rng.f() < 0.001 { n as u32 + 7 } else { near(&mut rng) };
+                    [near(&mut rng), out, near(&mut rng)]
+                })
+                .collect();
+            Mesh { positions, triangles }
+        })
+        .collect();
+    let one = draw_calls_frame(&meshes, false, 1);
+    assert!(one.4.nan_triangles > 0 && one.4.written > 0, "the meshes draw, and some triangles are skipped");
+    assert!(draw_calls_frame(&meshes, false, 2) == one, "draw on 2 threads");
+    assert!(draw_calls_frame(&meshes, true, 2) == one, "draw_many on 2 threads");
+}
