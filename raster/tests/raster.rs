@@ -554,4 +554,21 @@ fn a_large_draw_set_up_in_parts_on_two_threads_gives_what_one_thread_gives() {
     assert!(one.4.nan_triangles > 0 && one.4.written > 0, "the meshes draw, and some triangles are skipped");
     assert!(draw_calls_frame(&meshes, false, 2) == one, "draw on 2 threads");
     assert!(draw_calls_frame(&meshes, true, 2) == one, "draw_many on 2 threads");
+    // The G-buffer's normals and motion read the parts' vertices too.
+    let gbuffer = |threads: usize| {
+        let (w, h) = (300u32, 200u32);
+        let cam = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0);
+        let mut r = Rasterizer::new(w, h, Channels { ids: true, gbuffer: true });
+        let previous = Mat4::from_translation(Vec3::new(0.1, 0.0, 0.0));
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            r.begin_frame(cam.view(), cam.projection(w as f32 / h as f32));
+            for (i, m) in meshes.iter().enumerate() {
+                r.draw(m, &Mat4::IDENTITY, Some(&previous), i as u32, 0, true);
+            }
+            r.frame()
+        })
+    };
+    let g = gbuffer(1);
+    assert!(g.normal.iter().any(|n| *n != Vec3::ZERO) && g.motion.iter().any(|m| *m != Vec3::ZERO));
+    assert!(gbuffer(2) == g, "G-buffer on 2 threads");
 }
