@@ -119,7 +119,7 @@ pub(crate) struct Query {
 /// parts, so that a single large draw is set up on every thread too.
 const PART: usize = 4096;
 
-/// Calls a chunk of [`Rasterizer::draw_many`] sets up at most (unless one is cut).
+/// Parts (calls, or parts of large ones) a task of [`Rasterizer::draw_many`] sets up at most.
 const CHUNK_CALLS: usize = 32;
 
 /// Triangles `tris` of call `call`, set up by one task.
