@@ -164,8 +164,7 @@ impl Kernels {
     /// AVX2 set's later steps (the fill path's and the tall blocks' column walks), and no
     /// machine of this project with AVX-512 has timed the two since.
     pub fn detect() -> Kernels {
-        let all = Kernels::available();
-        all.iter().copied().find(|k| k.name() == "avx2").unwrap_or(all[0])
+        Kernels::named("avx2").unwrap_or(Kernels(Isa::Scalar))
     }
 
     /// The set's name: `scalar`, `avx2` or `avx512`.

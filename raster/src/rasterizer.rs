@@ -120,7 +120,7 @@ pub(crate) struct Query {
 const PART: usize = 4096;
 
 /// Parts (calls, or parts of large ones) a task of [`Rasterizer::draw_many`] sets up at most.
-const CHUNK_CALLS: usize = 32;
+const CHUNK_PARTS: usize = 32;
 
 /// Triangles `tris` of call `call`, set up by one task.
 struct Part {
@@ -129,7 +129,7 @@ struct Part {
 }
 
 /// The parts of `calls` in order, and the chunks of parts each task sets up: up to
-/// [`CHUNK_CALLS`] parts, fewer once they have [`PART`] triangles.
+/// [`CHUNK_PARTS`] parts, fewer once they have [`PART`] triangles.
 fn parts_and_chunks(calls: &[DrawCall<'_>]) -> (Vec<Part>, Vec<std::ops::Range<usize>>) {
     let mut parts = Vec::with_capacity(calls.len());
     for (call, c) in calls.iter().enumerate() {
@@ -140,7 +140,7 @@ fn parts_and_chunks(calls: &[DrawCall<'_>]) -> (Vec<Part>, Vec<std::ops::Range<u
     let (mut start, mut tris) = (0, 0);
     for (j, part) in parts.iter().enumerate() {
         tris += part.tris.len();
-        if j + 1 - start == CHUNK_CALLS || tris >= PART {
+        if j + 1 - start == CHUNK_PARTS || tris >= PART {
             chunks.push(start..j + 1);
             (start, tris) = (j + 1, 0);
         }
@@ -291,7 +291,8 @@ impl Rasterizer {
         cull_back: bool,
     ) -> DrawId {
         let call = DrawCall { mesh, model: *model, previous: previous_model.copied(), object, material };
-        // A large mesh is set up in parts on every thread, as `draw_many` sets up calls.
+        // A large mesh is set up in parts on every thread, as `draw_many` sets up calls;
+        // one thread keeps the single pass, which skips the parts' copy into the arena.
         if mesh.triangles.len() > PART && rayon::current_num_threads() > 1 {
             return self.draw_many(&[call], cull_back)[0];
         }
