@@ -16,12 +16,12 @@
 
 use crate::aabb::{Aabb, BOX_TRIANGLES};
 use crate::block::Kernels;
-use crate::clip::{outcode, ClipVertex};
+use crate::clip::{guard, outcode, ClipVertex};
 pub use crate::draw_call::DrawCall;
 use crate::draw_call::{
     setup_draw, setup_triangle, tiles_of, Bins, ChunkBins, SetUp, SetupContext, SetupScratch, Shading,
 };
-use crate::setup::{project, ScreenTri};
+use crate::setup::{depth_below_vertices, project, ScreenTri};
 use crate::setup_batch::setup_projected4;
 use crate::tile::{Item, Tile, Work};
 use crate::Mesh;
@@ -181,6 +181,10 @@ pub struct Rasterizer {
     /// [`Rasterizer::draw_many`]'s set-up triangles and scratch, one per chunk of calls.
     setups: Vec<(SetUp, SetupScratch, ChunkBins)>,
     kernels: Kernels,
+    /// Where every corner of a query box lies within in NDC (x, y, z) for the clipper to
+    /// leave its faces whole: the guard band and the far plane, less 2⁻²⁰ of them, more
+    /// than the quotients' rounding (the rectangle test's condition).
+    unclipped_ndc: Vec4,
 }
 
 /// A finished frame's buffers, row-major from the top-left pixel.
@@ -231,6 +235,10 @@ impl Rasterizer {
             scratch: SetupScratch::default(),
             setups: Vec::new(),
             kernels: Kernels::detect(),
+            unclipped_ndc: {
+                let ((gx, gy), margin) = (guard(width, height), 1.0 - 1.0 / (1 << 20) as f32);
+                Vec4::new(gx * margin, gy * margin, margin, f32::INFINITY)
+            },
         }
     }
 
@@ -462,16 +470,15 @@ impl Rasterizer {
         QueryId(id)
     }
 
-    /// The rectangle test of hierarchical z: whether the boxes' screen rectangle lies in
-    /// tiles whose farthest depth is nearer than the boxes' nearest point. Depths only
-    /// decrease, so a tile's bound is valid even with draws still pending (and a tile
-    /// without pending work is fresh: each run ends with a refresh). Boxes reaching
-    /// behind the near plane are never rejected here. The corners' depths are f32
-    /// quotients rounded to nearest; the bound their faces get in setup
-    /// (`Plane::nearest`) lies below them by the planes' rounding, so only a nearest
-    /// depth beyond a tile's farthest one rejects. That step of one f32 covers the
-    /// planes' rounding except, by an estimate of it (not proven), on the thinnest
-    /// slivers: a face nearly edge-on whose depth changes by about 10⁴ a pixel.
+    /// The rectangle test of hierarchical z: whether the boxes' faces lie in tiles whose
+    /// farthest depth is nearer than any depth their samples can get, so no sample passes.
+    /// Depths only decrease, so a tile's bound is valid even with draws still pending (and
+    /// a tile without pending work is fresh: each run ends with a refresh). Only boxes
+    /// whose faces the clipper leaves whole are tested, and without setting them up: the
+    /// corners' f32 quotients bound the faces' pixels (widened by a pixel) and, within
+    /// 2⁻²² of their value, the vertices' depths; [`depth_below_vertices`], taken for the
+    /// thinnest triangle setup draws (a doubled area of one fixed-point unit), bounds how
+    /// far the faces' planes round their samples below those.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
         for b in boxes {
@@ -486,17 +493,28 @@ impl Rasterizer {
                 hi = hi.max(ndc);
             }
         }
-        let z_min = lo.z;
+        if hi.max(-lo).cmpgt(self.unclipped_ndc).any() {
+            return false;
+        }
         let (w, h) = (self.width as f32, self.height as f32);
         // Pixel rectangle, widened by a pixel against rounding; y flips to screen rows.
-        let x0 = (((lo.x * 0.5 + 0.5) * w).floor() - 1.0).clamp(0.0, w - 1.0) as u32;
-        let x1 = (((hi.x * 0.5 + 0.5) * w).ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
-        let y0 = (((0.5 - hi.y * 0.5) * h).floor() - 1.0).clamp(0.0, h - 1.0) as u32;
-        let y1 = (((0.5 - lo.y * 0.5) * h).ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
-        (y0 / TILE..=y1 / TILE).all(|ty| {
+        let (left, right) = ((lo.x * 0.5 + 0.5) * w, (hi.x * 0.5 + 0.5) * w);
+        let (top, bottom) = ((0.5 - hi.y * 0.5) * h, (0.5 - lo.y * 0.5) * h);
+        let x0 = (left.floor() - 1.0).clamp(0.0, w - 1.0) as u32;
+        let x1 = (right.ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
+        let y0 = (top.floor() - 1.0).clamp(0.0, h - 1.0) as u32;
+        let y1 = (bottom.ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
+        let mut farthest = f32::NEG_INFINITY;
+        for ty in y0 / TILE..=y1 / TILE {
             let row = (ty * self.tiles_x + x0 / TILE) as usize..=(ty * self.tiles_x + x1 / TILE) as usize;
-            self.tiles[row].iter().all(|t| z_min > t.z_max)
-        })
+            // Plain compares: a bound is never NaN (`f32::max` would handle it).
+            farthest = self.tiles[row].iter().fold(farthest, |m, t| if t.z_max > m { t.z_max } else { m });
+        }
+        let extent = [(right - left) as f64 + 2.0, (bottom - top) as f64 + 2.0];
+        let reach = [left.abs().max(right.abs()) as f64 + 1.0, top.abs().max(bottom.abs()) as f64 + 1.0];
+        let z_near = lo.z.min(1.0) as f64 * (1.0 - 1.0 / (1u64 << 22) as f64);
+        // Rounded to nearest, a difference above `farthest` (an f32) is above it exactly.
+        z_near - depth_below_vertices(1, extent, reach) > farthest as f64
     }
 
     /// Runs all recorded work.

@@ -81,6 +81,27 @@ impl Plane {
 /// evaluations with room for the bound's own roundings.
 pub const NEAREST_SLACK: f64 = 1.0 / (1u64 << 49) as f64;
 
+/// How far below the least of its vertices' depths a covered sample's depth may lie, as
+/// [`setup_projected`] sets up the plane and [`Plane::at`] evaluates it, for a triangle of
+/// doubled area `area` (fixed point, as setup computes it; not zero) whose vertices span
+/// at most `extent` and lie at most `reach` from the origin (pixels, x and y).
+///
+/// The positions are fixed point over 2⁸, so the determinant D = area / 2¹⁶ is exact in
+/// f64, and the depths z lie in [0, 1]. The exact plane through the vertices, with slopes
+/// A and B, is no lower over the triangle than its least vertex depth. Each set-up slope
+/// rounds five times: |a − A| ≤ 5u·Kₐ with Kₐ = (|Δy₁| + |Δy₂|)/|D| ≤ 2·extent_y/|D|
+/// (|Δz| ≤ 1), and likewise b with the x spans. A sample lies within `extent` of the
+/// first vertex, so the slopes move it by at most 5u(Kₐ·extent_x + K_b·extent_y); `c`
+/// and the evaluation add at most 3u(1 + Kₐ·reach_x + K_b·reach_y) and 3u(1 +
+/// 2Kₐ·reach_x + 2K_b·reach_y) (u = 2⁻⁵³, to first order). All together stay below
+/// 9u(1 + Kₐ(extent_x + reach_x) + K_b(extent_y + reach_y)); [`NEAREST_SLACK`] = 16u
+/// leaves room for the second-order terms and this bound's own roundings.
+pub fn depth_below_vertices(area: i64, extent: [f64; 2], reach: [f64; 2]) -> f64 {
+    let d = area.unsigned_abs() as f64 / (ONE * ONE) as f64;
+    let k = 2.0 * (extent[1] * (extent[0] + reach[0]) + extent[0] * (extent[1] + reach[1])) / d;
+    (1.0 + k) * NEAREST_SLACK
+}
+
 /// `(a, b)` as (lesser, greater).
 #[inline(always)]
 fn ordered(a: f64, b: f64) -> (f64, f64) {
@@ -371,6 +392,58 @@ mod tests {
             nearest_at_zero += depths.iter().filter(|&&z| z == 0.0).count();
         }
         assert!(samples > 50_000 && nearest_at_zero > 5000, "{samples} samples, {nearest_at_zero} at depth 0");
+    }
+
+    #[test]
+    fn no_covered_sample_lies_further_below_the_least_vertex_depth_than_the_bound() {
+        // Long slivers a few fixed-point units wide (the worst conditioned planes), with
+        // the least depth on the long edge through pixel centres: in every other case
+        // along a row, so each sample on it is where the exact plane takes that depth.
+        // Near zero in two cases of three, where an f32 step is small: the rectangle test
+        // of query boxes once allowed a plane's rounding one f32 step below the corners.
+        let mut rng = crate::test_rng::Lcg::new(13);
+        let mut next = || rng.unit();
+        let (mut samples, mut worst, mut steps_below) = (0, [0.0f64; 3], [0; 3]);
+        for case in 0..12_000 {
+            let scale = case % 3;
+            let least = next() * [1.0, 1e-3, 1e-9][scale];
+            let (fx, fy) = ((next() * 1900.0) as i64 * ONE + HALF, (next() * 1060.0) as i64 * ONE + HALF);
+            let (len, ang) = (20.0 + next() * 4000.0, next() * std::f64::consts::TAU);
+            let dx = (len * ang.cos()) as i64 * ONE;
+            let dy = if case % 2 == 0 { (len * ang.sin()) as i64 * ONE } else { 0 };
+            let (t, off) = (next(), [0; 2].map(|_| (next() * 4.0) as i64 - 2));
+            let p = [
+                Projected { fx, fy, z: least },
+                Projected { fx: fx + dx, fy: fy + dy, z: least },
+                Projected {
+                    fx: fx + (dx as f64 * t) as i64 + off[0],
+                    fy: fy + (dy as f64 * t) as i64 + off[1],
+                    z: least + next(),
+                },
+            ];
+            let Ok(st) = setup_projected([&p[0], &p[1], &p[2]], 1920, 1080, false) else { continue };
+            let (fx, fy) = (p.map(|p| p.fx), p.map(|p| p.fy));
+            let area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fx[2] - fx[0]) * (fy[1] - fy[0]);
+            let span = |v: [i64; 3]| (v.iter().max().unwrap() - v.iter().min().unwrap()) as f64 / ONE as f64;
+            let reach = |v: [i64; 3]| v.iter().map(|v| v.abs()).max().unwrap() as f64 / ONE as f64;
+            let bound = depth_below_vertices(area, [span(fx), span(fy)], [reach(fx), reach(fy)]);
+            for y in st.bbox[1]..st.bbox[3] {
+                for x in st.bbox[0]..st.bbox[2] {
+                    if st.edges.iter().all(|e| e.at(x, y) >= 0) {
+                        let z = st.z.at(x, y);
+                        assert!(z >= least - bound, "case {case}: ({x}, {y}) at {z}, {} below {least}", least - z);
+                        samples += 1;
+                        worst[scale] = worst[scale].max((least - z) / bound);
+                        steps_below[scale] += ((z as f32) < (least as f32).next_down()) as usize;
+                    }
+                }
+            }
+        }
+        // Measured: 1,012,964 samples; at most 0.046, 0.060 and 0.057 of the bound below
+        // the least depth; 0, 2,737 and 164,326 samples more than an f32 step below it.
+        assert!(samples > 500_000, "{samples} samples");
+        assert!(worst.iter().all(|&w| w > 1.0 / 64.0), "the bound is needlessly loose: {worst:?}");
+        assert!(steps_below[1] > 1000 && steps_below[2] > 1000, "{steps_below:?} more than an f32 step below");
     }
 
     #[test]
