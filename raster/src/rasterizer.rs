@@ -476,9 +476,10 @@ impl Rasterizer {
     /// a tile without pending work is fresh: each run ends with a refresh). Only boxes
     /// whose faces the clipper leaves whole are tested, and without setting them up: the
     /// corners' f32 quotients bound the faces' pixels (widened by a pixel) and, within
-    /// 2⁻²² of their value, the vertices' depths; [`depth_below_vertices`], taken for the
-    /// thinnest triangle setup draws (a doubled area of one fixed-point unit), bounds how
-    /// far the faces' planes round their samples below those.
+    /// 2⁻²² of their value, the vertices' depths; [`depth_below_vertices`] bounds how far
+    /// the faces' planes round their samples below those, taken for the thinnest triangle
+    /// setup can draw (a doubled area of one fixed-point unit) and, where that is too
+    /// wide, for the thinnest of these faces.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
         for b in boxes {
@@ -514,7 +515,30 @@ impl Rasterizer {
         let reach = [left.abs().max(right.abs()) as f64 + 1.0, top.abs().max(bottom.abs()) as f64 + 1.0];
         let z_near = lo.z.min(1.0) as f64 * (1.0 - 1.0 / (1u64 << 22) as f64);
         // Rounded to nearest, a difference above `farthest` (an f32) is above it exactly.
-        z_near - depth_below_vertices(1, extent, reach) > farthest as f64
+        let hidden = |thinnest| z_near - depth_below_vertices(thinnest, extent, reach) > farthest as f64;
+        // The bound for the thinnest face there can be first (it needs no face); where
+        // that is too wide, the bound for the thinnest these boxes have.
+        hidden(1) || (z_near > farthest as f64 && hidden(self.thinnest_face(boxes)))
+    }
+
+    /// The least doubled area (fixed point) of the triangles setup draws of the boxes'
+    /// faces (front-facing, not degenerate), their corners projected as setup projects
+    /// them; `i64::MAX` if there is none.
+    fn thinnest_face(&self, boxes: &[Aabb]) -> i64 {
+        let mut thinnest = i64::MAX;
+        for b in boxes {
+            let p = b
+                .clip_corners(&self.view_proj)
+                .map(|pos| project(&ClipVertex { pos, attr: [0.0; 3] }, self.width, self.height));
+            for [i, j, k] in BOX_TRIANGLES {
+                // Setup's doubled area: negative for a face toward the eye.
+                let area = (p[j].fx - p[i].fx) * (p[k].fy - p[i].fy) - (p[k].fx - p[i].fx) * (p[j].fy - p[i].fy);
+                if area < 0 {
+                    thinnest = thinnest.min(-area);
+                }
+            }
+        }
+        thinnest
     }
 
     /// Runs all recorded work.
