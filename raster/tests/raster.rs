@@ -208,6 +208,31 @@ fn a_query_box_crossing_the_near_plane_is_clipped_there() {
 }
 
 #[test]
+fn the_rectangle_test_rejects_a_box_just_behind_a_wall_and_leaves_a_box_the_clipper_cuts_to_the_tiles() {
+    // Behind the wall by 2 mm at 5 m: a gap in depth (about 8·10⁻⁶) below the bound for
+    // the thinnest face setup could draw over a box of this size, so the rectangle test
+    // rejects it only with the thinnest face it has. Rejected there it counts one
+    // rejection; set up and binned, one in each of the four tiles it touches.
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
+    let wall = Mesh {
+        positions: vec![Vec3::new(-50.0, -50.0, -5.0), Vec3::new(50.0, -50.0, -5.0), Vec3::new(0.0, 50.0, -5.0)],
+        triangles: vec![[0, 1, 2]],
+    };
+    let rejects = |b: Aabb| {
+        let mut r = Rasterizer::new(320, 240, Channels::default());
+        r.begin_frame(cam.view(), cam.projection(320.0 / 240.0));
+        r.draw(&wall, &Mat4::IDENTITY, None, 0, 0, false);
+        let before = r.stats().hiz_rejects;
+        let q = r.query(&[b], QueryMode::Count);
+        assert_eq!(r.result(q), 0, "{b:?} is hidden");
+        r.stats().hiz_rejects - before
+    };
+    assert_eq!(rejects(Aabb::new(Vec3::new(-1.0, -1.0, -6.0), Vec3::new(1.0, 1.0, -5.002))), 1);
+    // Reaching beyond the far plane (100), its faces would be clipped: the tiles decide.
+    assert_eq!(rejects(Aabb::new(Vec3::new(-1.0, -1.0, -200.0), Vec3::new(1.0, 1.0, -5.002))), 4);
+}
+
+#[test]
 fn degenerate_huge_behind_and_nan_triangles_do_not_break_anything() {
     let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
     let mut mesh = Mesh::default();
