@@ -21,7 +21,7 @@ pub use crate::draw_call::DrawCall;
 use crate::draw_call::{
     setup_draw, setup_triangle, tiles_of, Bins, ChunkBins, SetUp, SetupContext, SetupScratch, Shading,
 };
-use crate::setup::{depth_below_vertices, project, ScreenTri};
+use crate::setup::{depth_below_vertices, doubled_area, project, ScreenTri};
 use crate::setup_batch::setup_projected4;
 use crate::tile::{Item, Tile, Work};
 use crate::Mesh;
@@ -531,8 +531,8 @@ impl Rasterizer {
                 .clip_corners(&self.view_proj)
                 .map(|pos| project(&ClipVertex { pos, attr: [0.0; 3] }, self.width, self.height));
             for [i, j, k] in BOX_TRIANGLES {
-                // Setup's doubled area: negative for a face toward the eye.
-                let area = (p[j].fx - p[i].fx) * (p[k].fy - p[i].fy) - (p[k].fx - p[i].fx) * (p[j].fy - p[i].fy);
+                // Negative for a face toward the eye.
+                let area = doubled_area([&p[i], &p[j], &p[k]]);
                 if area < 0 {
                     thinnest = thinnest.min(-area);
                 }

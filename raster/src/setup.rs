@@ -83,7 +83,7 @@ pub const NEAREST_SLACK: f64 = 1.0 / (1u64 << 49) as f64;
 
 /// How far below the least of its vertices' depths a covered sample's depth may lie, as
 /// [`setup_projected`] sets up the plane and [`Plane::at`] evaluates it, for a triangle of
-/// doubled area `area` (fixed point, as setup computes it; not zero) whose vertices span
+/// doubled area `area` ([`doubled_area`], not zero) whose vertices span
 /// at most `extent` and lie at most `reach` from the origin (pixels, x and y).
 ///
 /// The positions are fixed point over 2⁸, so the determinant D = area / 2¹⁶ is exact in
@@ -239,6 +239,13 @@ pub fn project(v: &ClipVertex, width: u32, height: u32) -> Projected {
     Projected { fx: round(sx * ONE as f64), fy: round(sy * ONE as f64), z: (p.z as f64 * inv).clamp(0.0, 1.0) }
 }
 
+/// Twice the signed area of the triangle of `p` in fixed point (y-down screen space), as
+/// setup takes it: zero is degenerate, counter-clockwise in NDC is negative.
+#[inline(always)]
+pub fn doubled_area(p: [&Projected; 3]) -> i64 {
+    (p[1].fx - p[0].fx) * (p[2].fy - p[0].fy) - (p[2].fx - p[0].fx) * (p[1].fy - p[0].fy)
+}
+
 /// Sets up one triangle of already clipped clip-space vertices for a `width` × `height`
 /// viewport. With `cull_back`, triangles facing away (clockwise in NDC) are rejected.
 pub fn setup(v: [&ClipVertex; 3], width: u32, height: u32, cull_back: bool) -> Result<ScreenTri, Rejected> {
@@ -249,8 +256,7 @@ pub fn setup(v: [&ClipVertex; 3], width: u32, height: u32, cull_back: bool) -> R
 /// [`setup`] of vertices already projected.
 pub fn setup_projected(p: [&Projected; 3], width: u32, height: u32, cull_back: bool) -> Result<ScreenTri, Rejected> {
     let (fx, fy, z) = ([p[0].fx, p[1].fx, p[2].fx], [p[0].fy, p[1].fy, p[2].fy], [p[0].z, p[1].z, p[2].z]);
-    // Twice the signed area in y-down screen space; counter-clockwise in NDC is negative.
-    let area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fx[2] - fx[0]) * (fy[1] - fy[0]);
+    let area = doubled_area(p);
     if area == 0 {
         return Err(Rejected::Degenerate);
     }
@@ -423,7 +429,7 @@ mod tests {
             ];
             let Ok(st) = setup_projected([&p[0], &p[1], &p[2]], 1920, 1080, false) else { continue };
             let (fx, fy) = (p.map(|p| p.fx), p.map(|p| p.fy));
-            let area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fx[2] - fx[0]) * (fy[1] - fy[0]);
+            let area = doubled_area([&p[0], &p[1], &p[2]]);
             let span = |v: [i64; 3]| (v.iter().max().unwrap() - v.iter().min().unwrap()) as f64 / ONE as f64;
             let reach = |v: [i64; 3]| v.iter().map(|v| v.abs()).max().unwrap() as f64 / ONE as f64;
             let bound = depth_below_vertices(area, [span(fx), span(fy)], [reach(fx), reach(fy)]);
