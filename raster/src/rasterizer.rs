@@ -128,6 +128,30 @@ struct Part {
     tris: std::ops::Range<usize>,
 }
 
+/// `v.floor()` without a library call: x86-64's baseline has no rounding instruction,
+/// and the calls cost the rectangle test a tenth of its instructions. Exact for
+/// |v| < 2³¹ (the guard band keeps a tested box's rectangle far inside).
+#[inline(always)]
+fn floor(v: f32) -> f32 {
+    let t = v as i32 as f32;
+    if t > v {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `v.ceil()` without a library call, as [`floor`].
+#[inline(always)]
+fn ceil(v: f32) -> f32 {
+    let t = v as i32 as f32;
+    if t < v {
+        t + 1.0
+    } else {
+        t
+    }
+}
+
 /// The parts of `calls` in order, and the chunks of parts each task sets up: up to
 /// [`CHUNK_PARTS`] parts, fewer once they have [`PART`] triangles.
 fn parts_and_chunks(calls: &[DrawCall<'_>]) -> (Vec<Part>, Vec<std::ops::Range<usize>>) {
@@ -501,10 +525,10 @@ impl Rasterizer {
         // Pixel rectangle, widened by a pixel against rounding; y flips to screen rows.
         let (left, right) = ((lo.x * 0.5 + 0.5) * w, (hi.x * 0.5 + 0.5) * w);
         let (top, bottom) = ((0.5 - hi.y * 0.5) * h, (0.5 - lo.y * 0.5) * h);
-        let x0 = (left.floor() - 1.0).clamp(0.0, w - 1.0) as u32;
-        let x1 = (right.ceil() + 1.0).clamp(0.0, w - 1.0) as u32;
-        let y0 = (top.floor() - 1.0).clamp(0.0, h - 1.0) as u32;
-        let y1 = (bottom.ceil() + 1.0).clamp(0.0, h - 1.0) as u32;
+        let x0 = (floor(left) - 1.0).clamp(0.0, w - 1.0) as u32;
+        let x1 = (ceil(right) + 1.0).clamp(0.0, w - 1.0) as u32;
+        let y0 = (floor(top) - 1.0).clamp(0.0, h - 1.0) as u32;
+        let y1 = (ceil(bottom) + 1.0).clamp(0.0, h - 1.0) as u32;
         let mut farthest = f32::NEG_INFINITY;
         for ty in y0 / TILE..=y1 / TILE {
             let row = (ty * self.tiles_x + x0 / TILE) as usize..=(ty * self.tiles_x + x1 / TILE) as usize;
@@ -693,5 +717,29 @@ impl Rasterizer {
             setup_triangle(&ctx, tri, None, clip, &mut uncounted, |st, _, _| tris.push(st));
         }
         (self.scratch.poly, self.scratch.poly_projected) = (poly, poly_projected);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ceil, floor};
+    use crate::test_rng::Lcg;
+
+    #[test]
+    fn floor_and_ceil_match_the_library_s() {
+        let mut rng = Lcg::new(7);
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 8_388_607.5, -8_388_607.5, 2.1e9, -2.1e9];
+        for _ in 0..100_000 {
+            let scale = [1.0, 100.0, 1e4, 1e7, 2e9][rng.high() as usize % 5];
+            values.push((rng.unit() * 2.0 - 1.0) as f32 * scale);
+            values.push((rng.high() % 4_000) as f32 - 2_000.0);
+        }
+        values.extend(
+            [1.0f32, 100.0, 4096.0].iter().flat_map(|&v| [v.next_up(), v.next_down(), -v.next_up(), -v.next_down()]),
+        );
+        for v in values {
+            assert_eq!(floor(v), v.floor(), "floor({v})");
+            assert_eq!(ceil(v), v.ceil(), "ceil({v})");
+        }
     }
 }
