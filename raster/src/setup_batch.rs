@@ -342,7 +342,7 @@ mod avx2 {
             let a = _mm256_sub_epi64(ys[j], ys[i]);
             let b = _mm256_sub_epi64(xs[i], xs[j]);
             let top_left = _mm256_or_si256(
-                _mm256_cmpgt_epi64(zero, a),
+                _mm256_cmpgt_epi64(a, zero),
                 _mm256_and_si256(_mm256_cmpeq_epi64(a, zero), _mm256_cmpgt_epi64(b, zero)),
             );
             // −a·x − b·y − 1, plus one on top-left edges (whose mask lanes are −1).

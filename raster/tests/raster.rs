@@ -57,6 +57,56 @@ fn a_mesh_tiling_the_screen_covers_every_pixel_exactly_once() {
     }
 }
 
+#[test]
+fn samples_on_an_edge_belong_to_the_triangle_whose_top_or_left_edge_it_is() {
+    // Two triangles splitting the square of pixel centres (4.5, 4.5)–(12.5, 12.5) along
+    // its anti-diagonal, each edge through pixel centres: the upper-left one keeps its
+    // left and top edges and gives up the diagonal, which is the lower-right one's left
+    // edge; that one gives up its right and bottom edges.
+    let (w, h) = (32u32, 16u32);
+    let ndc = |x: f32, y: f32, dx: f32| Vec3::new(2.0 * (x + dx) / w as f32 - 1.0, 1.0 - 2.0 * y / h as f32, 0.5);
+    let upper_left = |dx| [ndc(4.5, 4.5, dx), ndc(4.5, 12.5, dx), ndc(12.5, 4.5, dx)];
+    let lower_right = |dx| [ndc(12.5, 4.5, dx), ndc(4.5, 12.5, dx), ndc(12.5, 12.5, dx)];
+    let owner = |k: u32, m: u32| {
+        let (k, m) = (k % 16, m);
+        if (4..12).contains(&k) && (4..12).contains(&m) {
+            Some(if k + m < 16 { 1 } else { 2 })
+        } else {
+            None
+        }
+    };
+    // One draw of four triangles (set up four at a time) and four draws of one.
+    let tris = [upper_left(0.0), lower_right(0.0), upper_left(16.0), lower_right(16.0)];
+    let mut one = Mesh::default();
+    for t in &tris {
+        let b = one.positions.len() as u32;
+        one.positions.extend(t);
+        one.triangles.push([b, b + 1, b + 2]);
+    }
+    for batched in [true, false] {
+        let mut r = Rasterizer::new(w, h, Channels { ids: true, gbuffer: false });
+        r.begin_frame(Mat4::IDENTITY, Mat4::IDENTITY);
+        if batched {
+            // One object: only the squares' outer edges tell.
+            r.draw(&one, &Mat4::IDENTITY, None, 1, 0, false);
+        } else {
+            for (i, t) in tris.iter().enumerate() {
+                let mesh = Mesh { positions: t.to_vec(), triangles: vec![[0, 1, 2]] };
+                r.draw(&mesh, &Mat4::IDENTITY, None, 1 + i as u32 % 2, 0, false);
+            }
+        }
+        let f = r.frame();
+        for m in 0..h {
+            for k in 0..w {
+                let got = f.ids[(m * w + k) as usize];
+                let want = owner(k, m).map_or(NO_OBJECT, |o| if batched { 1 } else { o });
+                assert_eq!(got, want, "pixel ({k}, {m}), batched {batched}");
+            }
+        }
+        assert_eq!(r.stats().fragments, 2 * 64, "batched {batched}: each sample once");
+    }
+}
+
 /// A closed box made of `n`×`n` quads per face, wound outward.
 fn subdivided_box(lo: Vec3, hi: Vec3, n: u32) -> Mesh {
     let mut m = Mesh::default();
