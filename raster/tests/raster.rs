@@ -4,7 +4,7 @@
 use glam::{Mat4, Vec3, Vec4};
 use vislab_raster::block::Kernels;
 use vislab_raster::clip::{clip_triangle, guard, ClipVertex};
-use vislab_raster::rasterizer::{CLEAR_DEPTH, NO_OBJECT};
+use vislab_raster::rasterizer::{CLEAR_DEPTH, NO_OBJECT, TILE};
 use vislab_raster::setup::setup;
 use vislab_raster::{Aabb, Camera, Channels, Counts, DrawCall, Mesh, QueryMode, RasterStats, Rasterizer};
 
@@ -646,4 +646,75 @@ fn a_large_draw_set_up_in_parts_on_two_threads_gives_what_one_thread_gives() {
     let g = gbuffer(1);
     assert!(g.normal.iter().any(|n| *n != Vec3::ZERO) && g.motion.iter().any(|m| *m != Vec3::ZERO));
     assert!(gbuffer(2) == g, "G-buffer on 2 threads");
+}
+
+#[test]
+fn a_box_face_rounding_below_its_corners_is_counted_though_the_tiles_are_nearer_than_they_are() {
+    // A box face seen edge on, one fixed-point unit wide, its near edge on the column of
+    // pixel centres next to the screen's centre and just beyond the near plane (depth
+    // 1.5·10⁻⁷): its plane rises about 2 a pixel, so at x ≈ 960 its terms are near 1919
+    // and the samples on that edge round to a grid of 2.3·10⁻¹³, 16 f32 steps there,
+    // some below the corners' depth. Around them a wall, nearer, and in a slot along
+    // the column a triangle a few f32 steps below the corners: every depth in the tile
+    // is nearer than every corner, and a rectangle test trusting the corners would take
+    // the box as hidden (the last stop's did: it fails this test).
+    let (w, h) = (1920u32, 1080u32);
+    let cam = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
+    let (view, proj) = (cam.view(), cam.projection(w as f32 / h as f32));
+    let vp = proj * view;
+    // The point at pixel position (x, y) and distance d in front of the eye.
+    let at = |x: f32, y: f32, d: f32| {
+        Vec3::new((2.0 * x / w as f32 - 1.0) * d / proj.x_axis.x, (1.0 - 2.0 * y / h as f32) * d / proj.y_axis.y, -d)
+    };
+    let (wall_d, near) = (0.1f32.next_up(), 0.1f32.next_up().next_up());
+    let quad = |m: &mut Mesh, [x0, y0, x1, y1]: [f32; 4]| {
+        let b = m.positions.len() as u32;
+        m.positions.extend([at(x0, y0, wall_d), at(x1, y0, wall_d), at(x1, y1, wall_d), at(x0, y1, wall_d)]);
+        m.triangles.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
+    };
+    let (column, rows) = (959, 140..241);
+    let (x, y0, y1) = (column as f32, rows.start as f32, rows.end as f32);
+    let mut wall = Mesh::default();
+    for r in [
+        [-100.0, -100.0, x, 1200.0],
+        [x + 1.0, -100.0, 2100.0, 1200.0],
+        [x, -100.0, x + 1.0, y0],
+        [x, y1, x + 1.0, 1200.0],
+    ] {
+        quad(&mut wall, r);
+    }
+    // From the corners' depth one fixed-point unit left of the slot's samples down to the
+    // wall's 4000 pixels to the right.
+    let slot = Mesh {
+        positions: vec![
+            at(x + 0.5 - 1.0 / 256.0, -100.0, near),
+            at(x + 0.5 - 1.0 / 256.0, 1200.0, near),
+            at(x + 4000.5, 240.0, wall_d),
+        ],
+        triangles: vec![[0, 1, 2]],
+    };
+    let (tx, ty) = (column / TILE as usize, rows.start / TILE as usize);
+    let tile = |x: usize, y: usize| x / TILE as usize == tx && y / TILE as usize == ty;
+    let mut fooled = 0;
+    for k in 0..8 {
+        // The far edge one fixed-point unit to the right of the near one, and beyond.
+        let far = near / (1.0 - 1.0 / 128.0) * (1.0 + k as f32 * 1e-3);
+        let (top, bottom) = (at(x + 0.5, y0, near), at(x + 0.5, y1, near));
+        let b = Aabb::new(Vec3::new(top.x - 1e-6, bottom.y, -far), Vec3::new(top.x, top.y, -near));
+        let mut r = Rasterizer::new(w, h, Channels::default());
+        r.begin_frame(view, proj);
+        r.draw(&wall, &Mat4::IDENTITY, None, 0, 0, false);
+        r.draw(&slot, &Mat4::IDENTITY, None, 0, 0, false);
+        let depth = r.frame().depth;
+        let q = r.query(&[b], QueryMode::Count);
+        let expect = Reference { w, h, depth: depth.clone(), vp }.query(&[b]);
+        assert_eq!(r.result(q), expect, "far {far}");
+        let corners = b.clip_corners(&vp).iter().map(|p| p.z / p.w).fold(f32::INFINITY, f32::min);
+        let farthest = (0..(w * h) as usize)
+            .filter(|i| tile(i % w as usize, i / w as usize))
+            .map(|i| depth[i])
+            .fold(0.0, f32::max);
+        fooled += (corners > farthest && expect > 0) as u32;
+    }
+    assert!(fooled > 0, "no box has samples in front of a tile its corners lie behind");
 }
