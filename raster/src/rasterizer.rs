@@ -726,7 +726,7 @@ mod tests {
     use crate::test_rng::Lcg;
 
     #[test]
-    fn floor_and_ceil_match_the_library_s() {
+    fn floor_and_ceil_match_the_library() {
         let mut rng = Lcg::new(7);
         let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 8_388_607.5, -8_388_607.5, 2.1e9, -2.1e9];
         for _ in 0..100_000 {

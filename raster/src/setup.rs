@@ -269,10 +269,9 @@ pub fn setup_projected(p: [&Projected; 3], width: u32, height: u32, cull_back: b
     let edge = |i: usize, j: usize| {
         let a = y[j] - y[i];
         let b = x[i] - x[j];
-        // Bitwise, not short-circuit: the sign of `a` is a coin toss, a branch on it
-        // mispredicts half the time.
         // Inside lies where E grows: to the right of a left edge (a > 0) and below a
-        // top edge (a = 0, b > 0), screen y pointing down.
+        // top edge (a = 0, b > 0), screen y pointing down. Bitwise, not short-circuit:
+        // the sign of `a` is a coin toss, a branch on it mispredicts half the time.
         let top_left = (a > 0) | ((a == 0) & (b > 0));
         let c = -a * x[i] - b * y[i] - (!top_left) as i64;
         Edge { a, b, c }
