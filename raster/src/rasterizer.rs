@@ -506,17 +506,22 @@ impl Rasterizer {
     /// wide, for the thinnest of these faces.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
         let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
+        // Every corner must be finite with w > 0 and z ≥ 0, checked once after the loop:
+        // p · 0 is ±0 for a finite lane and NaN otherwise, and a sum keeps a NaN.
+        let (mut clip_lo, mut not_finite) = (Vec4::splat(f32::INFINITY), Vec4::ZERO);
         for b in boxes {
             for p in b.clip_corners(&self.view_proj) {
-                if !(p.w > 0.0 && p.z >= 0.0 && p.is_finite()) {
-                    return false;
-                }
+                not_finite += p * 0.0;
+                clip_lo = clip_lo.min(p);
                 // One division of four lanes: each lane is the quotient the scalar
                 // divisions give (IEEE division rounds each exactly).
                 let ndc = p / Vec4::splat(p.w);
                 lo = lo.min(ndc);
                 hi = hi.max(ndc);
             }
+        }
+        if not_finite != Vec4::ZERO || !(clip_lo.w > 0.0 && clip_lo.z >= 0.0) {
+            return false;
         }
         if hi.max(-lo).cmpgt(self.unclipped_ndc).any() {
             return false;
