@@ -68,7 +68,7 @@ fn samples_on_an_edge_belong_to_the_triangle_whose_top_or_left_edge_it_is() {
     let upper_left = |dx| [ndc(4.5, 4.5, dx), ndc(4.5, 12.5, dx), ndc(12.5, 4.5, dx)];
     let lower_right = |dx| [ndc(12.5, 4.5, dx), ndc(4.5, 12.5, dx), ndc(12.5, 12.5, dx)];
     let owner = |k: u32, m: u32| {
-        let (k, m) = (k % 16, m);
+        let k = k % 16;
         if (4..12).contains(&k) && (4..12).contains(&m) {
             Some(if k + m < 16 { 1 } else { 2 })
         } else {
