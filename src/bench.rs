@@ -172,7 +172,7 @@ pub fn random_triangles(n: usize, legs: f32, front_to_back: bool) -> Mesh {
         .map(|_| {
             let (x, y, z) = (rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(0.05, 0.95));
             let a = rng.range(0.0, std::f32::consts::TAU);
-            let (c, s) = (a.cos() * legs, a.sin() * legs);
+            let (c, s) = (libm::cosf(a) * legs, libm::sinf(a) * legs);
             let p = Vec3::new(x, y, z);
             (z, [p, p + Vec3::new(c * sx, s * sy, 0.0), p + Vec3::new(-s * sx, c * sy, 0.0)])
         })
@@ -201,7 +201,7 @@ impl QueryScene {
     pub fn new(covered: bool) -> QueryScene {
         let (_, h) = QUERY_SCREEN;
         let camera = Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, 1.0, 0.1, 100.0);
-        let pixel = 2.0 * 10.0 * (0.5f32).tan() / h as f32; // world size of a pixel at distance 10
+        let pixel = 2.0 * 10.0 * libm::tanf(0.5) / h as f32; // world size of a pixel at distance 10
         let occluder_right = if covered { 100.0 } else { 0.0 };
         let wall = Mesh {
             positions: vec![

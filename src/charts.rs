@@ -273,7 +273,7 @@ fn off_scale(groups: &[Group]) -> Vec<Group> {
 
 /// `v` with three significant digits.
 fn significant(v: f64) -> String {
-    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let digits = (2 - libm::log10(v.abs()).floor() as i32).max(0) as usize;
     format!("{v:.digits$}")
 }
 

@@ -95,7 +95,7 @@ fn scene_section(out: &OutDir, plan: &Plan, flag: &str) -> Result<String> {
             path.name
         );
         let chart = format!("{name}_object_sizes");
-        let sizes: Vec<f64> = s.scene.objects.iter().map(|o| (o.mesh.triangle_count() as f64).log10()).collect();
+        let sizes: Vec<f64> = s.scene.objects.iter().map(|o| libm::log10(o.mesh.triangle_count() as f64)).collect();
         charts::save(
             out,
             &chart,

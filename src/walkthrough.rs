@@ -150,7 +150,7 @@ impl CameraPath {
         let keys = (0..=12)
             .map(|k| {
                 let a = std::f32::consts::TAU * k as f32 / 12.0;
-                Key { eye: c + Vec3::new(r * a.cos(), 0.35 * r, r * a.sin()), target: c }
+                Key { eye: c + Vec3::new(r * libm::cosf(a), 0.35 * r, r * libm::sinf(a)), target: c }
             })
             .collect();
         CameraPath { name: "auto/orbit".into(), frames, fov_deg: 60.0, near: r * 1e-3, far: r * 4.0, keys }

@@ -19,11 +19,11 @@ fn wall_ao(h: f64, radius: f64) -> f64 {
         let th = (i as f64 + 0.5) / nt as f64 * PI / 2.0;
         for j in 0..np {
             let ph = (j as f64 + 0.5) / np as f64 * 2.0 * PI;
-            let wx = th.sin() * ph.cos();
+            let wx = libm::sin(th) * libm::cos(ph);
             if wx < 0.0 {
                 let t = h / -wx;
                 if t < radius {
-                    occ += (1.0 - t / radius) * th.cos() * th.sin();
+                    occ += (1.0 - t / radius) * libm::cos(th) * libm::sin(th);
                 }
             }
         }
@@ -171,7 +171,7 @@ fn reprojection_maps_static_points_to_where_they_were() {
     );
     let (old, new) = (gbuffer(&s, &a, 0, 160, 120), gbuffer(&s, &b, 0, 160, 120));
     let m = vislab_ao::reproject::view_to_previous(&old, &new);
-    let footprint = 2.0 * (30f32.to_radians()).tan() / 120.0;
+    let footprint = 2.0 * libm::tanf(30f32.to_radians()) / 120.0;
     let (mut near, mut total) = (0, 0);
     for p in (0..new.len()).filter(|&p| new.valid[p]) {
         let Some((x, y, d)) = vislab_ao::reproject::locate(&old, &new, &m, p) else { continue };

@@ -74,7 +74,7 @@ fn fast_camera_rotation() {
     let mut cams: Vec<Camera> = (0..15)
         .map(|i| {
             let a = (225.0 - 6.0 * i as f32).to_radians();
-            camera(eye, eye + Vec3::new(a.cos(), -0.35, a.sin()))
+            camera(eye, eye + Vec3::new(libm::cosf(a), -0.35, libm::sinf(a)))
         })
         .collect();
     let last = *cams.last().unwrap();

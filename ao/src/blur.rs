@@ -56,7 +56,7 @@ const DEPTH_SIGMA: f32 = 0.02;
 fn pass(g: &GBuffer, src: &[f32], r: i32, dx: i32, dy: i32) -> Vec<f32> {
     let (w, h) = (g.width as i32, g.height as i32);
     let sigma = r as f32 * 0.5 + 0.5;
-    let spatial: Vec<f32> = (-r..=r).map(|t| (-(t * t) as f32 / (2.0 * sigma * sigma)).exp()).collect();
+    let spatial: Vec<f32> = (-r..=r).map(|t| libm::expf(-(t * t) as f32 / (2.0 * sigma * sigma))).collect();
     let mut out = vec![1.0; src.len()];
     out.par_chunks_mut(w as usize).enumerate().for_each(|(y, row)| {
         let y = y as i32;

@@ -12,7 +12,7 @@ use glam::Vec2;
 #[inline]
 pub fn contribution_sum<F: FnMut(usize)>(g: &GBuffer, k: &Kernel, s: &Samples, r: Request, front: &mut F) -> f32 {
     let (pp, n) = (g.position[r.pixel], g.normal[r.pixel]);
-    let (sn, cs) = r.rotation.sin_cos();
+    let (sn, cs) = libm::sincosf(r.rotation);
     let turn = Vec2::new(cs, sn);
     let mut sum = 0.0;
     for i in r.first..r.first + r.count {

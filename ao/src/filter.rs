@@ -62,7 +62,7 @@ impl ConvergenceFilter {
                             continue;
                         }
                         // eq. 5.10: g(|p − x|) · conv(x) · AO(x), normalised by k(x, p).
-                        let wt = (-(g.position[q] - p).length_squared() * inv).exp() * conv[q];
+                        let wt = libm::expf(-(g.position[q] - p).length_squared() * inv) * conv[q];
                         sum += wt * src[q];
                         norm += wt;
                     }

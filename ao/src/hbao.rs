@@ -17,7 +17,7 @@ pub fn contribution_sum<F: FnMut(usize)>(g: &GBuffer, k: &Kernel, s: &Samples, r
     let (pp, n) = (g.position[r.pixel], g.normal[r.pixel]);
     let (px, py) = ((r.pixel as u32 % g.width) as f32 + 0.5, (r.pixel as u32 / g.width) as f32 + 0.5);
     let step = g.pixels_for(k.radius, g.depth[r.pixel]) / STEPS as f32;
-    let (sn, cs) = r.rotation.sin_cos();
+    let (sn, cs) = libm::sincosf(r.rotation);
     let turn = Vec2::new(cs, sn);
     let mut sum = 0.0;
     for i in r.first..r.first + r.count {

@@ -53,7 +53,7 @@ impl Default for Samples {
     fn default() -> Self {
         let points = halton3(TABLE);
         let angle = |v: f32| {
-            let (s, c) = (std::f32::consts::TAU * v).sin_cos();
+            let (s, c) = libm::sincosf(std::f32::consts::TAU * v);
             Vec2::new(c, s)
         };
         let hemisphere: Vec<Vec3> =
@@ -102,7 +102,7 @@ pub fn tangent_frame(n: Vec3, angle: f32) -> (Vec3, Vec3) {
     if angle == 0.0 {
         return (t0, b0);
     }
-    let (s, c) = angle.sin_cos();
+    let (s, c) = libm::sincosf(angle);
     let t = t0 * c + b0 * s;
     (t, n.cross(t))
 }
@@ -111,7 +111,7 @@ pub fn tangent_frame(n: Vec3, angle: f32) -> (Vec3, Vec3) {
 #[inline]
 pub fn cosine_direction(u: f32, v: f32, t: Vec3, b: Vec3, n: Vec3) -> Vec3 {
     let r = u.sqrt();
-    let (s, c) = (std::f32::consts::TAU * v).sin_cos();
+    let (s, c) = libm::sincosf(std::f32::consts::TAU * v);
     t * (r * c) + b * (r * s) + n * (1.0 - u).max(0.0).sqrt()
 }
 

@@ -55,7 +55,7 @@ pub fn upsample(ao: &[f32], low: &GBuffer, full: &GBuffer, sigma: f32) -> Vec<f3
                 if d2 < nearest.0 {
                     nearest = (d2, ao[q]);
                 }
-                let wt = bw * (-d2 * inv).exp();
+                let wt = bw * libm::expf(-d2 * inv);
                 sum += wt * ao[q];
                 norm += wt;
             }

@@ -30,7 +30,7 @@ impl PKeep {
 
     /// Eq. 4.2.
     pub fn analytic(i: u32) -> f64 {
-        0.99 - 0.7 * (-(i as f64)).exp()
+        0.99 - 0.7 * libm::exp(-(i as f64))
     }
 
     /// Counts a test of a node with persistence `i` that kept (or changed) its state.

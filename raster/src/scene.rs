@@ -59,15 +59,15 @@ impl Animation {
                     * Mat4::from_translation(-pivot)
             }
             Animation::Lift { height, period } => {
-                let y = height * 0.5 * (1.0 - (TAU * t / period).cos());
+                let y = height * 0.5 * (1.0 - libm::cosf(TAU * t / period));
                 Mat4::from_translation(Vec3::new(0.0, y, 0.0))
             }
             Animation::Walk { centre, radius, speed, pivot, swing, period, phase } => {
                 let start = centre + Vec3::new(radius, 0.0, 0.0);
                 let angle = speed * t / radius.max(1e-3);
                 // Walk counter-clockwise seen from above, facing along the tangent.
-                let at = centre + Vec3::new(radius * angle.cos(), 0.0, -radius * angle.sin());
-                let limb = swing * (TAU * t / period + phase).sin();
+                let at = centre + Vec3::new(radius * libm::cosf(angle), 0.0, -radius * libm::sinf(angle));
+                let limb = swing * libm::sinf(TAU * t / period + phase);
                 Mat4::from_translation(at)
                     * Mat4::from_rotation_y(angle)
                     * Mat4::from_translation(pivot - start)

@@ -416,8 +416,8 @@ mod tests {
             let least = next() * [1.0, 1e-3, 1e-9][scale];
             let (fx, fy) = ((next() * 1900.0) as i64 * ONE + HALF, (next() * 1060.0) as i64 * ONE + HALF);
             let (len, ang) = (20.0 + next() * 4000.0, next() * std::f64::consts::TAU);
-            let dx = (len * ang.cos()) as i64 * ONE;
-            let dy = if case % 2 == 0 { (len * ang.sin()) as i64 * ONE } else { 0 };
+            let dx = (len * libm::cos(ang)) as i64 * ONE;
+            let dy = if case % 2 == 0 { (len * libm::sin(ang)) as i64 * ONE } else { 0 };
             let (t, off) = (next(), [0; 2].map(|_| (next() * 4.0) as i64 - 2));
             let p = [
                 Projected { fx, fy, z: least },

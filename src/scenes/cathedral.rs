@@ -56,7 +56,7 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
     let mut apse = Mesh::default();
     for k in 0..seg {
         let a0 = PI * k as f32 / seg as f32;
-        let c = Vec3::new(half * a0.cos(), HEIGHT * 0.5, LENGTH + half * 0.6 * a0.sin());
+        let c = Vec3::new(half * libm::cosf(a0), HEIGHT * 0.5, LENGTH + half * 0.6 * libm::sinf(a0));
         apse.append(&oriented_box(c, Vec3::new(half * PI / seg as f32 * 0.6, HEIGHT * 0.5, 0.4), a0 + PI * 0.5));
     }
     b.add("apse".into(), apse, stone);
@@ -94,7 +94,11 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
         let mut v = Mesh::default();
         for i in 0..seg {
             let a = PI * (i as f32 + 0.5) / seg as f32;
-            let c = Vec3::new(-NAVE * 0.5 * a.cos(), HEIGHT * 0.75 + NAVE * 0.5 * a.sin(), (k as f32 + 0.5) * bay);
+            let c = Vec3::new(
+                -NAVE * 0.5 * libm::cosf(a),
+                HEIGHT * 0.75 + NAVE * 0.5 * libm::sinf(a),
+                (k as f32 + 0.5) * bay,
+            );
             let mut m = block(Vec3::ZERO, Vec3::new(NAVE * 0.5 * PI / seg as f32 * 0.55, 0.3, bay * 0.5));
             m = super::shapes::transformed(&m, &(Mat4::from_translation(c) * Mat4::from_rotation_z(a - PI * 0.5)));
             v.append(&m);
@@ -170,7 +174,7 @@ pub fn generate(scale: Scale, _seed: u64) -> (Scene, Vec<CameraPath>) {
         );
     }
     let frames = scale.pick(48, 300, 300);
-    let ring = |a: f32, r: f32, y: f32| [centre.x + r * a.cos(), y, centre.z + r * a.sin()];
+    let ring = |a: f32, r: f32, y: f32| [centre.x + r * libm::cosf(a), y, centre.z + r * libm::sinf(a)];
     let c = [centre.x, 1.0, centre.z];
     let keys: Vec<_> = (0..=8).map(|k| (ring(PI + k as f32 * PI / 8.0 * 1.5, 9.0, 2.2 + (k % 2) as f32), c)).collect();
     (b.finish(), vec![path("cathedral/orbit", frames, 200.0, &keys)])
@@ -189,7 +193,7 @@ fn arch(a: Vec3, b: Vec3, seg: u32) -> Mesh {
     let mut m = Mesh::default();
     for i in 0..seg {
         let t = PI * (i as f32 + 0.5) / seg as f32;
-        let c = Vec3::new(a.x, a.y + r * t.sin(), a.z + r - r * t.cos());
+        let c = Vec3::new(a.x, a.y + r * libm::sinf(t), a.z + r - r * libm::cosf(t));
         let v = block(Vec3::ZERO, Vec3::new(0.4, 0.35, r * PI / seg as f32 * 0.55));
         m.append(&super::shapes::transformed(
             &v,

@@ -123,7 +123,7 @@ pub fn generate(scale: Scale, seed: u64) -> (Scene, Vec<CameraPath>) {
     // Swift 180° turns at a crossing: the target swings half round a circle and back,
     // a quarter turn every six frames (15° per frame, 180° in 0.4 s), whatever the length.
     let (cx, cz) = (sx, STREET * 0.5 + PITCH);
-    let ring = |a: f32| [cx + 10.0 * a.cos(), 1.7, cz + 10.0 * a.sin()];
+    let ring = |a: f32| [cx + 10.0 * libm::cosf(a), 1.7, cz + 10.0 * libm::sinf(a)];
     let quarter = std::f32::consts::FRAC_PI_2;
     let swing = [0.0, quarter, 2.0 * quarter, quarter];
     let keys: Vec<_> = (0..(frames / 6).max(2) as usize).map(|k| ([cx, 1.7, cz], ring(swing[k % 4]))).collect();

@@ -41,7 +41,7 @@ pub fn cylinder(base: Vec3, radius: f32, height: f32, segments: u32) -> Mesh {
     let mut m = Mesh::default();
     for k in 0..s {
         let a = TAU * k as f32 / s as f32;
-        let (x, z) = (radius * a.cos(), radius * a.sin());
+        let (x, z) = (radius * libm::cosf(a), radius * libm::sinf(a));
         m.positions.push(base + Vec3::new(x, 0.0, z));
         m.positions.push(base + Vec3::new(x, height, z));
     }

@@ -214,7 +214,7 @@ fn convex_polygon(mut points: Vec<DVec3>, normal: DVec3, eps: f64) -> Vec<DVec3>
     }
     let c = unique.iter().sum::<DVec3>() / unique.len() as f64;
     let (u, v) = normal.normalize().any_orthonormal_pair();
-    let angle = |p: &DVec3| (p - c).dot(v).atan2((p - c).dot(u));
+    let angle = |p: &DVec3| libm::atan2((p - c).dot(v), (p - c).dot(u));
     unique.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
     unique
 }

@@ -45,7 +45,7 @@ impl RenderCostModel {
             return screen;
         }
         // Pixels per unit of tangent-plane area at distance 1, vertically.
-        let f = self.height as f64 / (2.0 * (self.fov_y as f64 * 0.5).tan());
+        let f = self.height as f64 / (2.0 * libm::tan(self.fov_y as f64 * 0.5));
         (std::f64::consts::PI * r * r / (d2 - r * r) * f * f).min(screen)
     }
 

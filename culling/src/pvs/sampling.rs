@@ -194,7 +194,7 @@ impl SceneRays {
         let n: Vec3 = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0)).try_normalize()?;
         let (tx, ty) = n.any_orthonormal_pair();
         let r = u[3].sqrt();
-        let (s, c) = (std::f32::consts::TAU * u[4]).sin_cos();
+        let (s, c) = libm::sincosf(std::f32::consts::TAU * u[4]);
         let dir = tx * (r * c) + ty * (r * s) + n * (1.0 - u[3]).max(0.0).sqrt();
         let origin = p + n * 1e-4 * (1.0 + p.abs().max_element());
         let (start, end, inside, obj) = self.free_ray(origin, dir, bounds);
@@ -217,7 +217,7 @@ impl SceneRays {
 fn sphere(u: f32, v: f32) -> Vec3 {
     let z = 1.0 - 2.0 * u;
     let r = (1.0 - z * z).max(0.0).sqrt();
-    let (s, c) = (std::f32::consts::TAU * v).sin_cos();
+    let (s, c) = libm::sincosf(std::f32::consts::TAU * v);
     Vec3::new(r * c, r * s, z)
 }
 
