@@ -213,7 +213,11 @@ mod avx2 {
             let (t2, t3) = (_mm_unpackhi_ps(x, y), _mm_unpackhi_ps(z, wc));
             let pos = [_mm_movelh_ps(t0, t1), _mm_movehl_ps(t1, t0), _mm_movelh_ps(t2, t3), _mm_movehl_ps(t3, t2)];
             let first = verts.len();
-            verts.extend(pos.map(|p| ClipVertex { pos: glam::Vec4::from(p), attr: [0.0; 3] }));
+            verts.extend(pos.map(|p| {
+                let mut v = [0.0; 4];
+                _mm_storeu_ps(v.as_mut_ptr(), p);
+                ClipVertex { pos: glam::Vec4::from_array(v), attr: [0.0; 3] }
+            }));
             classify4([x, y, z, wc], &verts[first..], (width, height), codes, projected);
         }
         done
