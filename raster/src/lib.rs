@@ -43,3 +43,11 @@ pub use rasterizer::{
     Channels, Counts, DrawCall, DrawId, Frame, QueryId, QueryMode, RasterStats, Rasterizer, NO_OBJECT, TILE,
 };
 pub use scene::{Animation, Material, Mesh, Motion, Object, Scene, FPS};
+
+// glam's SSE2 and NEON code round some operations differently, so every crate takes its
+// scalar code (feature `scalar-math`, which also gives its vectors their fields' alignment):
+// results then do not depend on the architecture (`.ci/cpu-identity`).
+const _: () = assert!(
+    std::mem::align_of::<glam::Vec4>() == 4,
+    "glam must run its scalar code: enable its scalar-math feature (Cargo.toml)"
+);
