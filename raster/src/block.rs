@@ -186,6 +186,7 @@ impl Kernels {
     /// Every set of kernels this CPU runs, slowest first (tests compare each with the
     /// scalar twins).
     pub fn available() -> Vec<Kernels> {
+        #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
         let mut all = vec![Kernels(Isa::Scalar)];
         #[cfg(target_arch = "x86_64")]
         {

@@ -8,7 +8,7 @@
 //!   viewport's frustum (most of a frame's), whose fixed-point positions are small
 //!   non-negative integers: the same integer edge functions and depth plane.
 
-use crate::clip::{outcode, ClipVertex, NOT_FINITE};
+use crate::clip::{outcode, ClipVertex};
 use crate::setup::{project, setup_projected, Projected, Rejected, ScreenTri};
 use glam::{Mat4, Vec3};
 
@@ -23,12 +23,15 @@ pub fn transform_classify_project(
     codes: &mut Vec<u8>,
     projected: &mut Vec<Projected>,
 ) {
-    let mut done = 0;
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    let done = if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present, checked just above.
-        done = unsafe { avx2::transform_classify_project(positions, mvp, (width, height), verts, codes, projected) };
-    }
+        unsafe { avx2::transform_classify_project(positions, mvp, (width, height), verts, codes, projected) }
+    } else {
+        0
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
     for &p in &positions[done..] {
         let v = ClipVertex { pos: *mvp * p.extend(1.0), attr: [0.0; 3] };
         codes.push(outcode(v.pos));
@@ -80,6 +83,7 @@ pub fn setup_appending(
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
+    use crate::clip::NOT_FINITE;
     use crate::setup::{Plane, NEAREST_SLACK};
     use std::arch::x86_64::*;
 

@@ -79,8 +79,9 @@ pub(crate) struct Work<'a> {
 /// them over the frame's arena, beyond what the hardware prefetcher predicts.
 const PREFETCH_AHEAD: usize = 8;
 
-/// Asks the cache for the triangle at `t` (a hint; it changes no result).
+/// Asks the cache for the triangle at `t` (a hint; it changes no result; none but on x86-64).
 #[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
 fn prefetch(t: &ScreenTri) {
     #[cfg(target_arch = "x86_64")]
     {
