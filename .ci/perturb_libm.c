@@ -1,8 +1,8 @@
 /* Preloaded by .ci/libm-independence: each libm function below (the transcendental
-   ones Rust's std and glam call) returns its result one ulp up. vislab takes its transcendental functions from the `libm`
-   crate, so its golden figures must not move under this; with the system's libm they
-   did (76 figures). Built with -fno-builtin, or the compiler turns sincosf's two calls
-   back into a call to sincosf. */
+   ones Rust's std and glam call) returns its result one ulp up. vislab takes its
+   transcendental functions from the `libm` crate, so its golden figures must not move
+   under this; with the system's libm they did (76 figures). Built with -fno-builtin, or
+   the compiler turns sincosf's two calls back into a call to sincosf. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <math.h>

@@ -79,7 +79,7 @@ pub(crate) struct Work<'a> {
 /// them over the frame's arena, beyond what the hardware prefetcher predicts.
 const PREFETCH_AHEAD: usize = 8;
 
-/// Asks the cache for the triangle at `t` (a hint; it changes no result; none but on x86-64).
+/// Asks the cache for the triangle at `t` (a hint that changes no result; nothing off x86-64).
 #[inline(always)]
 #[cfg_attr(not(target_arch = "x86_64"), allow(unused_variables))]
 fn prefetch(t: &ScreenTri) {
