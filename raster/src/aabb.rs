@@ -89,8 +89,19 @@ impl Aabb {
     /// The eight corners ([`Aabb::corners`]' order) transformed by `m` as points,
     /// bit for bit `m * corner.extend(1.0)`: that product sums its columns scaled by x,
     /// y, z and w in this order, so the six scaled columns are computed once and only
-    /// the sums are per corner (every query projects its boxes this way).
+    /// the sums are per corner (every query projects its boxes this way). On x86-64 in
+    /// SSE lanes (`lanes` below): glam's own vector code is off (`scalar-math`, so that
+    /// figures do not depend on the architecture).
     pub fn clip_corners(&self, m: &Mat4) -> [Vec4; 8] {
+        // SAFETY: SSE is part of x86-64's baseline.
+        #[cfg(target_arch = "x86_64")]
+        return unsafe { lanes::clip_corners(self, m) };
+        #[cfg(not(target_arch = "x86_64"))]
+        return self.clip_corners_scalar(m);
+    }
+
+    /// The scalar twin of [`Aabb::clip_corners`].
+    pub fn clip_corners_scalar(&self, m: &Mat4) -> [Vec4; 8] {
         let x = [m.x_axis * self.min.x, m.x_axis * self.max.x];
         let y = [m.y_axis * self.min.y, m.y_axis * self.max.y];
         let z = [m.z_axis * self.min.z, m.z_axis * self.max.z];
@@ -104,6 +115,50 @@ impl Aabb {
             return *self;
         }
         Aabb::from_points(self.corners().iter().map(|c| m.transform_point3(*c)).collect::<Vec<_>>().iter())
+    }
+}
+
+/// [`Aabb::clip_corners`] in SSE lanes: each lane the product and sums of the scalar
+/// twin, so the corners are bit for bit the same.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod lanes {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    #[target_feature(enable = "sse")]
+    pub fn load(v: Vec4) -> __m128 {
+        _mm_setr_ps(v.x, v.y, v.z, v.w)
+    }
+
+    #[target_feature(enable = "sse")]
+    pub fn store(v: __m128) -> Vec4 {
+        let mut a = [0.0f32; 4];
+        // SAFETY: `a` holds four floats.
+        unsafe { _mm_storeu_ps(a.as_mut_ptr(), v) };
+        Vec4::from_array(a)
+    }
+
+    /// A matrix's columns, loaded once for many boxes.
+    #[derive(Clone, Copy)]
+    pub struct Columns([__m128; 4]);
+
+    #[target_feature(enable = "sse")]
+    pub fn columns(m: &Mat4) -> Columns {
+        Columns([load(m.x_axis), load(m.y_axis), load(m.z_axis), load(m.w_axis)])
+    }
+
+    /// The corners of `b` transformed by the matrix of `c`, in [`Aabb::corners`]' order.
+    #[target_feature(enable = "sse")]
+    pub fn corners(b: &Aabb, Columns([cx, cy, cz, cw]): Columns) -> [__m128; 8] {
+        let scaled = |c: __m128, lo: f32, hi: f32| [_mm_mul_ps(c, _mm_set1_ps(lo)), _mm_mul_ps(c, _mm_set1_ps(hi))];
+        let (x, y, z) = (scaled(cx, b.min.x, b.max.x), scaled(cy, b.min.y, b.max.y), scaled(cz, b.min.z, b.max.z));
+        std::array::from_fn(|i| _mm_add_ps(_mm_add_ps(_mm_add_ps(x[i & 1], y[(i >> 1) & 1]), z[i >> 2]), cw))
+    }
+
+    #[target_feature(enable = "sse")]
+    pub fn clip_corners(b: &Aabb, m: &Mat4) -> [Vec4; 8] {
+        let c = corners(b, columns(m));
+        [store(c[0]), store(c[1]), store(c[2]), store(c[3]), store(c[4]), store(c[5]), store(c[6]), store(c[7])]
     }
 }
 
@@ -131,9 +186,10 @@ mod tests {
             let (a, b) = (Vec3::new(next(), next(), next()), Vec3::new(next(), next(), next()));
             let bx = Aabb::new(a.min(b), a.max(b));
             let want = bx.corners().map(|c| m * c.extend(1.0));
-            let got = bx.clip_corners(&m);
-            for (w, g) in want.iter().zip(&got) {
-                assert_eq!(w.to_array().map(f32::to_bits), g.to_array().map(f32::to_bits), "{m:?} {bx:?}");
+            for got in [bx.clip_corners_scalar(&m), bx.clip_corners(&m)] {
+                for (w, g) in want.iter().zip(&got) {
+                    assert_eq!(w.to_array().map(f32::to_bits), g.to_array().map(f32::to_bits), "{m:?} {bx:?}");
+                }
             }
         }
     }

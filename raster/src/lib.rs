@@ -23,6 +23,7 @@ pub mod aabb;
 pub mod block;
 pub mod camera;
 pub mod clip;
+pub mod corner_bounds;
 pub mod device;
 mod draw_call;
 pub mod halton;

@@ -17,6 +17,7 @@
 use crate::aabb::{Aabb, BOX_TRIANGLES};
 use crate::block::Kernels;
 use crate::clip::{guard, outcode, ClipVertex};
+use crate::corner_bounds::{corner_bounds, CornerBounds};
 pub use crate::draw_call::DrawCall;
 use crate::draw_call::{
     setup_draw, setup_triangle, tiles_of, Bins, ChunkBins, SetUp, SetupContext, SetupScratch, Shading,
@@ -505,22 +506,9 @@ impl Rasterizer {
     /// setup can draw (a doubled area of one fixed-point unit) and, where that is too
     /// wide, for the thinnest of these faces.
     fn hidden_by_tile_bounds(&self, boxes: &[Aabb]) -> bool {
-        let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
-        // Every corner must be finite with w > 0 and z ≥ 0, checked once after the loop:
-        // p · 0 is ±0 for a finite lane and NaN otherwise, and a sum keeps a NaN.
-        let (mut clip_lo, mut not_finite) = (Vec4::splat(f32::INFINITY), Vec4::ZERO);
-        for b in boxes {
-            for p in b.clip_corners(&self.view_proj) {
-                not_finite += p * 0.0;
-                clip_lo = clip_lo.min(p);
-                // One division of four lanes: each lane is the quotient the scalar
-                // divisions give (IEEE division rounds each exactly).
-                let ndc = p / Vec4::splat(p.w);
-                lo = lo.min(ndc);
-                hi = hi.max(ndc);
-            }
-        }
-        if not_finite != Vec4::ZERO || !(clip_lo.w > 0.0 && clip_lo.z >= 0.0) {
+        // Every corner must be finite with w > 0 and z ≥ 0.
+        let CornerBounds { finite, clip_lo, lo, hi } = corner_bounds(boxes, &self.view_proj);
+        if !(finite && clip_lo.w > 0.0 && clip_lo.z >= 0.0) {
             return false;
         }
         if hi.max(-lo).cmpgt(self.unclipped_ndc).any() {
