@@ -23,7 +23,8 @@ pub struct CornerBounds {
     /// The least and greatest coordinates divided by w. Meaningful where `finite` and
     /// `clip_lo.w > 0`, the only case the rectangle test reads them: then no quotient is
     /// NaN, and the twins' minima and maxima agree (they differ in which operand a NaN
-    /// lane returns, and may differ in the sign of a zero, which no test reads).
+    /// lane returns, and may differ in the sign of a zero, which the rectangle test's
+    /// arithmetic does not tell apart).
     pub lo: Vec4,
     pub hi: Vec4,
 }
