@@ -340,6 +340,24 @@ mod avx2 {
             mul(_mm256_sub_epi64(x[1], x[0]), _mm256_sub_epi64(y[2], y[0])),
             mul(_mm256_sub_epi64(x[2], x[0]), _mm256_sub_epi64(y[1], y[0])),
         );
+        let (lo_x, hi_x) = (min(min(x[0], x[1]), x[2]), max(max(x[0], x[1]), x[2]));
+        let (lo_y, hi_y) = (min(min(y[0], y[1]), y[2]), max(max(y[0], y[1]), y[2]));
+        // Positions are non-negative: `(v − 1/2 + 1 − ε) >> 8` and `((v − 1/2) >> 8) + 1`
+        // as logical shifts of non-negative values.
+        let (round_up, half) = (_mm256_set1_epi64x(127), _mm256_set1_epi64x(128));
+        let min_x = _mm256_srli_epi64(_mm256_add_epi64(lo_x, round_up), 8);
+        let min_y = _mm256_srli_epi64(_mm256_add_epi64(lo_y, round_up), 8);
+        let max_x = min(_mm256_srli_epi64(_mm256_add_epi64(hi_x, half), 8), _mm256_set1_epi64x(width as i64));
+        let max_y = min(_mm256_srli_epi64(_mm256_add_epi64(hi_y, half), 8), _mm256_set1_epi64x(height as i64));
+        // Back faces are counted whether or not they are also degenerate or offscreen (as
+        // in the loop below). Most fours of a city frame draw nothing (back faces and
+        // triangles between pixel centres): those end here, before edges and planes.
+        let back = if cull_back { _mm256_cmpgt_epi64(area, zero) } else { zero };
+        let on_screen = _mm256_and_si256(_mm256_cmpgt_epi64(max_x, min_x), _mm256_cmpgt_epi64(max_y, min_y));
+        let drawn = _mm256_andnot_si256(_mm256_or_si256(_mm256_cmpeq_epi64(area, zero), back), on_screen);
+        if _mm256_movemask_pd(_mm256_castsi256_pd(drawn)) == 0 {
+            return Some(_mm256_movemask_pd(_mm256_castsi256_pd(back)).count_ones());
+        }
         // Counter-clockwise in NDC (negative area) keeps the order, else corners 1 and 2
         // swap, so the inside is where all edge functions are positive.
         let keep = _mm256_cmpgt_epi64(zero, area);
@@ -358,15 +376,6 @@ mod avx2 {
             let c = _mm256_sub_epi64(_mm256_sub_epi64(c, _mm256_set1_epi64x(1)), top_left);
             edges[k] = [a, b, c];
         }
-        let (lo_x, hi_x) = (min(min(x[0], x[1]), x[2]), max(max(x[0], x[1]), x[2]));
-        let (lo_y, hi_y) = (min(min(y[0], y[1]), y[2]), max(max(y[0], y[1]), y[2]));
-        // Positions are non-negative: `(v − 1/2 + 1 − ε) >> 8` and `((v − 1/2) >> 8) + 1`
-        // as logical shifts of non-negative values.
-        let (round_up, half) = (_mm256_set1_epi64x(127), _mm256_set1_epi64x(128));
-        let min_x = _mm256_srli_epi64(_mm256_add_epi64(lo_x, round_up), 8);
-        let min_y = _mm256_srli_epi64(_mm256_add_epi64(lo_y, round_up), 8);
-        let max_x = min(_mm256_srli_epi64(_mm256_add_epi64(hi_x, half), 8), _mm256_set1_epi64x(width as i64));
-        let max_y = min(_mm256_srli_epi64(_mm256_add_epi64(hi_y, half), 8), _mm256_set1_epi64x(height as i64));
         // Small triangles (`block::is_small`): W = (dx >> 8) + 2, H likewise.
         let two = _mm256_set1_epi64x(2);
         let w = _mm256_add_epi64(_mm256_srli_epi64(_mm256_sub_epi64(hi_x, lo_x), 8), two);
