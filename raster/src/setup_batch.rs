@@ -349,14 +349,21 @@ mod avx2 {
         let min_y = _mm256_srli_epi64(_mm256_add_epi64(lo_y, round_up), 8);
         let max_x = min(_mm256_srli_epi64(_mm256_add_epi64(hi_x, half), 8), _mm256_set1_epi64x(width as i64));
         let max_y = min(_mm256_srli_epi64(_mm256_add_epi64(hi_y, half), 8), _mm256_set1_epi64x(height as i64));
-        // Back faces are counted whether or not they are also degenerate or offscreen (as
-        // in the loop below). Most fours of a city frame draw nothing (back faces and
-        // triangles between pixel centres): those end here, before edges and planes.
+        // The lanes drawn: neither degenerate, nor back-facing (with culling on), nor empty
+        // on screen. Back faces are counted whether or not they are also degenerate or
+        // offscreen (`setup_projected` tests back faces between the two, but either way
+        // nothing is drawn and only back faces are counted). Most fours of a city frame
+        // draw nothing (back faces, triangles between pixel centres): those end here,
+        // before edges and planes.
         let back = if cull_back { _mm256_cmpgt_epi64(area, zero) } else { zero };
         let on_screen = _mm256_and_si256(_mm256_cmpgt_epi64(max_x, min_x), _mm256_cmpgt_epi64(max_y, min_y));
         let drawn = _mm256_andnot_si256(_mm256_or_si256(_mm256_cmpeq_epi64(area, zero), back), on_screen);
-        if _mm256_movemask_pd(_mm256_castsi256_pd(drawn)) == 0 {
-            return Some(_mm256_movemask_pd(_mm256_castsi256_pd(back)).count_ones());
+        let (drawn, culled) = (
+            _mm256_movemask_pd(_mm256_castsi256_pd(drawn)),
+            _mm256_movemask_pd(_mm256_castsi256_pd(back)).count_ones(),
+        );
+        if drawn == 0 {
+            return Some(culled);
         }
         // Counter-clockwise in NDC (negative area) keeps the order, else corners 1 and 2
         // swap, so the inside is where all edge functions are positive.
@@ -418,25 +425,18 @@ mod avx2 {
         let [[a0, b0, c0], [a1, b1, c1], [a2, b2, c2]] = edges;
         let (first, second) = (transpose(a0, b0, c0, a1), transpose(b1, c1, a2, b2));
         let c2 = lanes(c2);
-        let (area, large) = (lanes(area), lanes(large));
+        let large = lanes(large);
         let bbox = [lanes(min_x), lanes(min_y), lanes(max_x), lanes(max_y)];
         let (za, zb, zc) = (lanes_pd(za), lanes_pd(zb), lanes_pd(zc));
         let mut z_min_out = [0f32; 4];
         _mm_storeu_ps(z_min_out.as_mut_ptr(), z_min);
         out.reserve(4);
-        let (start, mut n, mut culled) = (out.len(), 0, 0);
+        let (start, mut n) = (out.len(), 0);
         for l in 0..4 {
+            if drawn >> l & 1 == 0 {
+                continue;
+            }
             let bbox = [bbox[0][l] as i32, bbox[1][l] as i32, bbox[2][l] as i32, bbox[3][l] as i32];
-            if area[l] == 0 || bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
-                // Degenerate or offscreen (`setup_projected` tests back faces between the
-                // two, but either way nothing is drawn and only back faces are counted).
-                culled += (area[l] != 0 && cull_back && area[l] > 0) as u32;
-                continue;
-            }
-            if cull_back && area[l] > 0 {
-                culled += 1;
-                continue;
-            }
             // SAFETY: `reserve(4)` left room for four triangles past `start`; every field
             // is written, the edges as the nine i64 of `[Edge; 3]` (`Edge` is `repr(C)`).
             let t = out.as_mut_ptr().add(start + n);
