@@ -50,6 +50,10 @@ fn distances(p: Vec4, g: (f32, f32)) -> [f32; 6] {
     [p.z, p.w - p.z, g.0 * p.w - p.x, g.0 * p.w + p.x, g.1 * p.w - p.y, g.1 * p.w + p.y]
 }
 
+/// The most triangles one triangle's clipped polygon makes as a fan: each of the six
+/// planes adds at most one corner to the three, and a fan of 9 corners has 7 triangles.
+pub const MAX_FAN: usize = 9 - 2;
+
 /// Clips a triangle; returns a convex polygon (as a fan) of 0 or 3..9 vertices in `out`.
 /// A vertex with a NaN coordinate yields nothing.
 pub fn clip_triangle(tri: [ClipVertex; 3], g: (f32, f32), out: &mut Vec<ClipVertex>) {
@@ -115,5 +119,26 @@ mod tests {
         clip_triangle([v(0.0, 0.0, -1.0, 0.5), v(0.5, 0.0, 0.5, 1.0), v(0.0, 0.5, 0.5, 1.0)], g, &mut out);
         assert_eq!(out.len(), 4);
         assert!(out.iter().all(|c| c.pos.z >= -1e-6));
+    }
+
+    /// The arena's slabs are sized by this bound (`MAX_FAN` triangles a triangle).
+    #[test]
+    fn a_clipped_polygon_has_at_most_max_fan_triangles() {
+        let g = guard(100, 100);
+        let mut out = vec![];
+        let mut rng = crate::test_rng::Lcg::new(11);
+        let mut most = 0;
+        for _ in 0..20_000 {
+            // Corners up to 300 w from the axis, through the near and far planes.
+            let mut c = || {
+                let w = 0.1 + rng.unit() as f32;
+                let mut r = || (rng.unit() as f32 - 0.5) * 600.0 * w;
+                v(r(), r(), (rng.unit() as f32 - 0.3) * 3.0 * w, w)
+            };
+            clip_triangle([c(), c(), c()], g, &mut out);
+            most = most.max(out.len());
+        }
+        // The search reaches polygons cut by several planes (8 corners with this seed).
+        assert!((7..=MAX_FAN + 2).contains(&most), "{most} corners");
     }
 }

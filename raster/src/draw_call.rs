@@ -3,6 +3,7 @@
 //! and set up (those inside four at a time), and each chunk of set-up triangles binned
 //! into the tiles its bounding boxes touch while it is still in cache.
 
+use crate::arena::Arena;
 use crate::clip::{clip_triangle, guard, ClipVertex, FRUSTUM};
 use crate::rasterizer::{RasterStats, TILE};
 use crate::setup::{attr_planes, project, setup_projected, AttrPlanes, Projected, Rejected, ScreenTri};
@@ -47,12 +48,14 @@ impl Bins<'_> {
         bin.push(item);
     }
 
-    /// Bins `tris[first..]` (indices into the frame's arena) into every tile their
-    /// bounding boxes touch.
-    pub fn add(&mut self, tris: &[ScreenTri], first: usize) {
+    /// Bins `tris[first..]`, slab `slab` of the frame's arena, into every tile their
+    /// bounding boxes touch (out of line: inlined into a single draw's setup loop, it
+    /// cost that loop more instructions than the call saves).
+    #[inline(never)]
+    pub fn add(&mut self, tris: &[ScreenTri], first: usize, slab: usize) {
         for (i, st) in tris.iter().enumerate().skip(first) {
             for tile in tiles_of(st, self.tiles_x) {
-                self.push(tile, Item::draw(i as u32, st));
+                self.push(tile, Item::draw(Arena::index(slab, i), st));
             }
         }
     }

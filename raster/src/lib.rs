@@ -11,6 +11,7 @@
 //! - [`hiz`]: a tile's depth bounds for hierarchical z (AVX2 and scalar twin);
 //! - [`rasterizer`]: the recorded stream of draws and queries, flushed over the tiles
 //!   in parallel, and the frame's buffers;
+//! - `arena`: the set-up draw triangles the tiles' bins index, in slabs;
 //! - `draw_call`: a draw call's vertices transformed, its triangles clipped, set up and
 //!   binned into tiles;
 //! - `tile`: one tile's in-order run of its bin: hierarchical z, depth / id / G-buffer
@@ -20,6 +21,7 @@
 //!   clocks, query latency, state-change costs).
 
 pub mod aabb;
+mod arena;
 pub mod block;
 pub mod camera;
 pub mod clip;

@@ -15,13 +15,12 @@
 //! lets a triangle in front of every depth in the tile be written without depth reads.
 
 use crate::aabb::{Aabb, BOX_TRIANGLES};
+use crate::arena::{Arena, MAX_SLABS, SLAB_LEN};
 use crate::block::Kernels;
-use crate::clip::{guard, outcode, ClipVertex};
+use crate::clip::{guard, outcode, ClipVertex, MAX_FAN};
 use crate::corner_bounds::{corner_bounds, CornerBounds};
 pub use crate::draw_call::DrawCall;
-use crate::draw_call::{
-    setup_draw, setup_triangle, tiles_of, Bins, ChunkBins, SetUp, SetupContext, SetupScratch, Shading,
-};
+use crate::draw_call::{setup_draw, setup_triangle, tiles_of, Bins, ChunkBins, SetUp, SetupContext, SetupScratch};
 use crate::setup::{depth_below_vertices, doubled_area, project, ScreenTri};
 use crate::setup_batch::setup_projected4;
 use crate::tile::{Item, Tile, Work};
@@ -123,6 +122,10 @@ const PART: usize = 4096;
 /// Parts (calls, or parts of large ones) a task of [`Rasterizer::draw_many`] sets up at most.
 const CHUNK_PARTS: usize = 32;
 
+// A chunk (under two parts' triangles, see `parts_and_chunks`) fits a slab of the arena
+// however its triangles are clipped.
+const _: () = assert!(MAX_FAN * (2 * PART - 1) <= SLAB_LEN);
+
 /// Triangles `tris` of call `call`, set up by one task.
 struct Part {
     call: usize,
@@ -192,9 +195,7 @@ pub struct Rasterizer {
     query_tris: Vec<ScreenTri>,
     /// Triangles drawn since the last flush, which the bins index; binning an index
     /// rather than a copy keeps the scattered writes to the bins small.
-    draw_tris: Vec<ScreenTri>,
-    /// One per draw triangle for G-buffer frames, else empty.
-    shading: Vec<Shading>,
+    arena: Arena,
     queries: Vec<Query>,
     /// Queries before this index have results.
     resolved: usize,
@@ -250,8 +251,7 @@ impl Rasterizer {
             view_proj: Mat4::IDENTITY,
             view: Mat4::IDENTITY,
             query_tris: Vec::new(),
-            draw_tris: Vec::new(),
-            shading: Vec::new(),
+            arena: Arena::default(),
             queries: Vec::new(),
             resolved: 0,
             dirty: Vec::new(),
@@ -301,8 +301,7 @@ impl Rasterizer {
         self.view = view;
         self.view_proj = projection * view;
         self.query_tris.clear();
-        self.draw_tris.clear();
-        self.shading.clear();
+        self.arena.clear();
         self.queries.clear();
         self.resolved = 0;
         self.dirty.clear();
@@ -325,25 +324,35 @@ impl Rasterizer {
     ) -> DrawId {
         let call = DrawCall { mesh, model: *model, previous: previous_model.copied(), object, material };
         // A large mesh is set up in parts on every thread, as `draw_many` sets up calls;
-        // one thread keeps the single pass, which skips the parts' copy into the arena.
+        // one thread keeps a single pass, without the parts' binning into chunks first.
         if mesh.triangles.len() > PART && rayon::current_num_threads() > 1 {
             return self.draw_many(&[call], cull_back)[0];
         }
         let draw = DrawId(self.draws.len() as u32);
         self.draws.push(Counts::default());
         let ctx = self.context(cull_back);
-        // Set up straight into the frame's arena and bin each chunk while it is in cache.
-        let mut out = SetUp {
-            tris: std::mem::take(&mut self.draw_tris),
-            shading: std::mem::take(&mut self.shading),
-            stats: RasterStats::default(),
-        };
-        let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
-        let all = 0..mesh.triangles.len();
-        setup_draw(&ctx, &call, all, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first));
-        self.draw_tris = out.tris;
-        self.shading = out.shading;
-        self.stats += out.stats;
+        let n = mesh.triangles.len();
+        let mut start = 0;
+        while start < n {
+            // As many triangles as the slab has room for, each clipped into a whole fan.
+            if !self.arena.has_room_for(1) {
+                self.flush();
+            }
+            let (k, room) = self.arena.slab_with_room(MAX_FAN * PART.min(n - start));
+            let part = start..(start + room / MAX_FAN).min(n);
+            start = part.end;
+            // Set up straight into the slab and bin each chunk while it is in cache.
+            let slab = self.arena.slab_mut(k);
+            let mut out = SetUp {
+                tris: std::mem::take(&mut slab.tris),
+                shading: std::mem::take(&mut slab.shading),
+                stats: RasterStats::default(),
+            };
+            let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
+            setup_draw(&ctx, &call, part, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first, k));
+            (slab.tris, slab.shading) = (out.tris, out.shading);
+            self.stats += out.stats;
+        }
         draw
     }
 
@@ -354,6 +363,27 @@ impl Rasterizer {
         self.draws.extend(calls.iter().map(|_| Counts::default()));
         let ctx = self.context(cull_back);
         let (parts, chunks) = parts_and_chunks(calls);
+        // Each chunk's triangles become a slab of the arena: flushed first where they
+        // would not fit (a flush changes no result).
+        for batch in chunks.chunks(MAX_SLABS) {
+            if !self.arena.has_room_for(batch.len()) {
+                self.flush();
+            }
+            self.set_up_chunks(&ctx, calls, &parts, batch, base);
+        }
+        (base..base + calls.len() as u32).map(DrawId).collect()
+    }
+
+    /// Sets up `chunks` of `parts` of `calls` (draw `base` the first call) in parallel,
+    /// then hands each chunk's triangles to the arena and its bins to the tiles'.
+    fn set_up_chunks(
+        &mut self,
+        ctx: &SetupContext,
+        calls: &[DrawCall<'_>],
+        parts: &[Part],
+        chunks: &[std::ops::Range<usize>],
+        base: u32,
+    ) {
         // The chunks' buffers are kept from frame to frame: allocated anew, they cost page
         // faults, reallocation copies and frees in every frame.
         let mut pool = std::mem::take(&mut self.setups);
@@ -366,12 +396,12 @@ impl Rasterizer {
             out.clear();
             local.clear(tiles);
             // Binned as set up, while the triangles are in this thread's cache (the
-            // G-buffer path bins in `distribute`).
+            // G-buffer path bins in `distribute`), by place in the chunk (slab 0).
             let mut bins = Bins { bins: &mut local.bins, dirty: &mut local.touched, tiles_x };
             for Part { call, tris } in &parts[chunk.clone()] {
-                setup_draw(&ctx, &calls[*call], tris.clone(), base + *call as u32, scratch, out, |tris, first| {
+                setup_draw(ctx, &calls[*call], tris.clone(), base + *call as u32, scratch, out, |tris, first| {
                     if !ctx.gbuffer {
-                        bins.add(tris, first)
+                        bins.add(tris, first, 0)
                     }
                 });
             }
@@ -381,49 +411,33 @@ impl Rasterizer {
                 self.distribute(out);
             }
         } else {
-            self.distribute_bands(&pool[..n]);
+            self.distribute_bands(&mut pool[..n]);
         }
         self.setups = pool;
-        (base..base + calls.len() as u32).map(DrawId).collect()
     }
 
-    /// Appends the chunks' triangles to the frame's arena and their bins to the tiles',
+    /// Hands the chunks' triangles to the arena and appends their bins to the tiles',
     /// in parallel over horizontal bands of tiles: each band takes, chunk after chunk,
     /// the entries of its tiles, so every tile's bin is the same as binning one triangle
     /// after the other (depth and id draws; the G-buffer keeps `distribute`).
-    fn distribute_bands(&mut self, chunks: &[(SetUp, SetupScratch, ChunkBins)]) {
-        let mut first = Vec::with_capacity(chunks.len());
-        let mut n = self.draw_tris.len();
-        for (out, _, _) in chunks {
-            first.push(n);
-            n += out.tris.len();
-            self.stats += out.stats;
+    fn distribute_bands(&mut self, chunks: &mut [(SetUp, SetupScratch, ChunkBins)]) {
+        let mut slabs = Vec::with_capacity(chunks.len());
+        for (out, _, _) in chunks.iter_mut() {
+            slabs.push(self.arena.adopt(&mut out.tris, &mut out.shading));
+            self.stats += std::mem::take(&mut out.stats);
         }
         let tiles_x = self.tiles_x as usize;
         let rows = self.tiles.len() / tiles_x;
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
-        let (arena, bins) = (&mut self.draw_tris, &mut self.bins);
-        // The copy into the frame's arena runs beside the bins' merge, which needs only
-        // where each chunk starts in it: done first and alone, it was a serial part of
-        // the frame.
-        rayon::join(
-            || {
-                for (out, _, _) in chunks {
-                    arena.extend_from_slice(&out.tris);
+        self.bins.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
+            let tiles = b * band_rows * tiles_x..b * band_rows * tiles_x + band.len();
+            for ((_, _, local), &slab) in chunks.iter().zip(&slabs) {
+                for t in local.touched.iter().map(|&t| t as usize).filter(|t| tiles.contains(t)) {
+                    let items = local.bins[t].iter().map(|i| Item { item: Arena::index(slab, i.item as usize), ..*i });
+                    band[t - tiles.start].extend(items);
                 }
-            },
-            || {
-                bins.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
-                    let tiles = b * band_rows * tiles_x..b * band_rows * tiles_x + band.len();
-                    for ((_, _, local), &first) in chunks.iter().zip(&first) {
-                        for t in local.touched.iter().map(|&t| t as usize).filter(|t| tiles.contains(t)) {
-                            let items = local.bins[t].iter().map(|i| Item { item: first as u32 + i.item, ..*i });
-                            band[t - tiles.start].extend(items);
-                        }
-                    }
-                })
-            },
-        );
+            }
+        });
         // Every tile with work, whether it had some before or not (the order of the
         // dirty tiles changes no result).
         self.dirty.clear();
@@ -440,14 +454,11 @@ impl Rasterizer {
         }
     }
 
-    /// Appends set-up triangles to the frame's arena and bins them into the tiles, in order.
+    /// Hands set-up triangles to the arena and bins them into the tiles, in order.
     fn distribute(&mut self, out: &mut SetUp) {
-        // Only the G-buffer path has (and reads) per-triangle shading data.
-        self.shading.append(&mut out.shading);
-        let first = self.draw_tris.len();
-        self.draw_tris.append(&mut out.tris);
+        let slab = self.arena.adopt(&mut out.tris, &mut out.shading);
         let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
-        bins.add(&self.draw_tris, first);
+        bins.add(&self.arena.slabs()[slab].tris, 0, slab);
         self.stats += std::mem::take(&mut out.stats);
     }
 
@@ -565,8 +576,7 @@ impl Rasterizer {
         }
         let work = Work {
             query_tris: &self.query_tris,
-            draw_tris: &self.draw_tris,
-            shading: &self.shading,
+            draw: self.arena.slabs(),
             queries: &self.queries,
             gbuffer: self.channels.gbuffer,
             ids: self.channels.ids || self.channels.gbuffer,
@@ -604,8 +614,7 @@ impl Rasterizer {
             self.stats += std::mem::take(&mut t.stats);
         }
         self.dirty.clear();
-        self.draw_tris.clear();
-        self.shading.clear();
+        self.arena.clear();
         for (q, n) in self.queries[first..].iter_mut().zip(counts) {
             q.counts = n;
             q.result = Some(match q.mode {

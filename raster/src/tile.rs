@@ -4,6 +4,7 @@
 //! draws pixel by pixel), so each query counts what a sequential z-buffer gives at its
 //! point of the stream.
 
+use crate::arena::Slab;
 use crate::block::{Block, Kernels, GROUP};
 use crate::draw_call::Shading;
 use crate::hiz::{depth_range, farthest};
@@ -67,8 +68,8 @@ pub(crate) struct Tile {
 /// What the tiles of one flush read.
 pub(crate) struct Work<'a> {
     pub query_tris: &'a [ScreenTri],
-    pub draw_tris: &'a [ScreenTri],
-    pub shading: &'a [Shading],
+    /// The draw triangles the bins index, and their shading for G-buffer draws.
+    pub draw: &'a [Slab],
     pub queries: &'a [Query],
     pub ids: bool,
     pub gbuffer: bool,
@@ -156,11 +157,25 @@ impl Tile {
     /// Executes `bin` in order.
     pub fn run(&mut self, bin: &[Item], work: &Work<'_>) {
         self.clear_buffers();
+        // With one slab (a single draw's, on one thread), an index is its place in it:
+        // the loop then looks triangles up as in one array.
+        match work.draw {
+            [slab] => self.run_bin(bin, work, |i| &slab.tris[i as usize]),
+            slabs => self.run_bin(bin, work, |i| Slab::tri(slabs, i)),
+        }
+        // The bound is part of drawing (as a GPU keeps its hierarchical z), done here
+        // while the tile is in cache and in parallel, not by the next query.
+        self.refresh_bounds();
+    }
+
+    /// [`Tile::run`]'s loop, with `tri` looking up a draw triangle by its index.
+    #[inline(always)]
+    fn run_bin<'w>(&mut self, bin: &[Item], work: &Work<'w>, tri: impl Fn(u32) -> &'w ScreenTri) {
         for (j, &Item { item, z_min }) in bin.iter().enumerate() {
             if let Some(ahead) = bin.get(j + PREFETCH_AHEAD) {
                 // One hidden by the bound as it is now will be hidden when it comes.
                 if ahead.item & QUERY_BIT == 0 && ahead.z_min < self.z_max {
-                    prefetch(&work.draw_tris[ahead.item as usize]);
+                    prefetch(tri(ahead.item));
                 }
             }
             if item & QUERY_BIT != 0 {
@@ -174,12 +189,9 @@ impl Tile {
                     continue;
                 }
                 self.draws_since_refresh += 1;
-                self.draw(&work.draw_tris[item as usize], work, item);
+                self.draw(tri(item), work, item);
             }
         }
-        // The bound is part of drawing (as a GPU keeps its hierarchical z), done here
-        // while the tile is in cache and in parallel, not by the next query.
-        self.refresh_bounds();
     }
 
     /// Query `index` of the flush over this tile (out of line: the draw loop around it
@@ -264,12 +276,15 @@ impl Tile {
         Some((b, ((y0 - self.y0) * self.w + gx0) as usize))
     }
 
+    /// Inlined into both of [`Tile::run`]'s loops, as it was into the one loop before:
+    /// called, it cost them more instructions than its body.
+    #[inline(always)]
     fn draw(&mut self, t: &ScreenTri, work: &Work<'_>, item: u32) {
         let Some([x0, y0, x1, y1]) = self.span(t) else {
             return;
         };
         if work.gbuffer {
-            return self.draw_gbuffer(t, &work.shading[item as usize], [x0, y0, x1, y1]);
+            return self.draw_gbuffer(t, Slab::shading(work.draw, item), [x0, y0, x1, y1]);
         }
         let ids = work.ids;
         if let Some((b, start)) = self.block(t, [x0, y0, x1, y1]) {

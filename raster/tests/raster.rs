@@ -596,6 +596,55 @@ fn draw_many_gives_what_drawing_one_call_after_the_other_gives() {
 }
 
 #[test]
+fn more_draw_calls_between_flushes_than_the_arena_has_slabs_give_what_drawing_one_by_one_gives() {
+    // Each `draw_many` hands every chunk of its calls to a slab of the arena, and single
+    // draws fill a slab of their own: past 2^11 slabs without a flush, the rasterizer must
+    // flush first. Three times that many one-triangle calls, then a large draw (on one
+    // thread, where `draw` does not go through `draw_many`).
+    let mut rng = Rng(5);
+    let tri = |rng: &mut Rng| {
+        let a = Vec3::new(rng.f() * 8.0 - 4.0, rng.f() * 6.0 - 3.0, rng.f() * 6.0 - 4.0);
+        let d = |rng: &mut Rng| Vec3::new(rng.f(), rng.f(), rng.f()) * 0.6 - 0.3;
+        [a, a + d(rng), a + d(rng)]
+    };
+    let meshes: Vec<Mesh> =
+        (0..3 << 11).map(|_| Mesh { positions: tri(&mut rng).to_vec(), triangles: vec![[0, 1, 2]] }).collect();
+    let large = Mesh {
+        positions: (0..20_000).flat_map(|_| tri(&mut rng)).collect(),
+        triangles: (0..20_000).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect(),
+    };
+    let (w, h) = (160u32, 120u32);
+    let cam = Camera::look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, 1.1, 0.3, 60.0);
+    let frame = |many: bool| {
+        let mut r = Rasterizer::new(w, h, Channels { ids: true, gbuffer: false });
+        rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| {
+            r.begin_frame(cam.view(), cam.projection(w as f32 / h as f32));
+            let mut draws: Vec<_> = meshes
+                .iter()
+                .enumerate()
+                .map(|(i, m)| {
+                    let call =
+                        DrawCall { mesh: m, model: Mat4::IDENTITY, previous: None, object: i as u32, material: 0 };
+                    if many {
+                        r.draw_many(&[call], false)[0]
+                    } else {
+                        r.draw(m, &Mat4::IDENTITY, None, i as u32, 0, false)
+                    }
+                })
+                .collect();
+            draws.push(r.draw(&large, &Mat4::IDENTITY, None, 3 << 11, 0, false));
+            let counts: Vec<Counts> = draws.iter().map(|&d| r.draw_counts(d)).collect();
+            let f = r.frame();
+            (f.depth, f.ids, counts)
+        })
+    };
+    let one_by_one = frame(false);
+    assert!(one_by_one.2.iter().filter(|c| c.passed > 0).count() > 1000, "many calls write");
+    assert!(one_by_one.2.last().unwrap().passed > 0, "the large draw writes");
+    assert!(frame(true) == one_by_one);
+}
+
+#[test]
 fn a_large_draw_set_up_in_parts_on_two_threads_gives_what_one_thread_gives() {
     let mut rng = Rng(23);
     // Meshes of many parts (the rasterizer cuts at 4,096 triangles) whose triangles share
