@@ -106,9 +106,11 @@ impl Arena {
         self.slabs.len() - 1
     }
 
-    /// Empties every slab, keeping the buffers.
+    /// Empties every slab, keeping the buffers: last first, so that the next frame's
+    /// slabs take them in the order they had (a buffer then has the capacity that the
+    /// same chunk needed, and grows by no copy).
     pub fn clear(&mut self) {
-        for mut s in self.slabs.drain(..) {
+        for mut s in self.slabs.drain(..).rev() {
             s.tris.clear();
             s.shading.clear();
             self.spare.push(s);
