@@ -66,21 +66,28 @@ impl Arena {
         self.slabs.len() + n <= MAX_SLABS
     }
 
+    /// Whether [`Arena::slab_with_room`] finds room for `room` more triangles before the
+    /// next flush.
+    pub fn fits(&self, room: usize) -> bool {
+        self.last_open_has(room) || self.has_room_for(1)
+    }
+
+    fn last_open_has(&self, room: usize) -> bool {
+        self.open && self.slabs.last().is_some_and(|s| s.tris.len() + room <= SLAB_LEN)
+    }
+
     /// The last slab if single draws fill it and it has room for `room` more triangles,
     /// else a new one; its number and the triangles it has room for.
     ///
     /// # Panics
-    /// If a new slab is needed and none is left (a caller bug: it checks
-    /// [`Arena::has_room_for`] first).
+    /// If a new slab is needed and none is left (a caller bug: it checks [`Arena::fits`]
+    /// first).
     pub fn slab_with_room(&mut self, room: usize) -> (usize, usize) {
-        match self.slabs.last() {
-            Some(s) if self.open && s.tris.len() + room <= SLAB_LEN => {}
-            _ => {
-                assert!(self.has_room_for(1), "no slab left before a flush");
-                let s = self.spare.pop().unwrap_or_default();
-                self.slabs.push(s);
-                self.open = true;
-            }
+        if !self.last_open_has(room) {
+            assert!(self.has_room_for(1), "no slab left before a flush");
+            let s = self.spare.pop().unwrap_or_default();
+            self.slabs.push(s);
+            self.open = true;
         }
         let k = self.slabs.len() - 1;
         (k, SLAB_LEN - self.slabs[k].tris.len())

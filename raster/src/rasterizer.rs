@@ -335,10 +335,11 @@ impl Rasterizer {
         let mut start = 0;
         while start < n {
             // As many triangles as the slab has room for, each clipped into a whole fan.
-            if !self.arena.has_room_for(1) {
+            let need = MAX_FAN * PART.min(n - start);
+            if !self.arena.fits(need) {
                 self.flush();
             }
-            let (k, room) = self.arena.slab_with_room(MAX_FAN * PART.min(n - start));
+            let (k, room) = self.arena.slab_with_room(need);
             let part = start..(start + room / MAX_FAN).min(n);
             start = part.end;
             // Set up straight into the slab and bin each chunk while it is in cache.
@@ -350,6 +351,7 @@ impl Rasterizer {
             };
             let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
             setup_draw(&ctx, &call, part, draw.0, &mut self.scratch, &mut out, |tris, first| bins.add(tris, first, k));
+            assert!(out.tris.len() <= SLAB_LEN, "a part beyond its slab's room");
             (slab.tris, slab.shading) = (out.tris, out.shading);
             self.stats += out.stats;
         }
