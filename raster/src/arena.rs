@@ -3,7 +3,8 @@
 //! in it in the low ones. Each task of `draw_many` hands its chunk's triangles over as a
 //! slab of their own, so they are not copied into one array for the frame (that copy ran
 //! on one thread, a serial step of every parallel frame); single draws fill a slab of
-//! their own while it has room.
+//! their own while it has room. Past 2¹¹ slabs before a flush, triangles are copied into
+//! slabs with room.
 
 use crate::draw_call::Shading;
 use crate::rasterizer::QUERY_BIT;
@@ -16,7 +17,7 @@ const PLACE_BITS: u32 = 20;
 pub(crate) const SLAB_LEN: usize = 1 << PLACE_BITS;
 
 /// The most slabs between two flushes: their indices stay below [`QUERY_BIT`].
-pub(crate) const MAX_SLABS: usize = (QUERY_BIT >> PLACE_BITS) as usize;
+const MAX_SLABS: usize = (QUERY_BIT >> PLACE_BITS) as usize;
 
 /// Set-up triangles and, for G-buffer draws, their shading (else empty).
 #[derive(Default)]
@@ -61,35 +62,26 @@ impl Arena {
         &self.slabs
     }
 
-    /// Whether `n` more slabs fit before the next flush.
-    pub fn has_room_for(&self, n: usize) -> bool {
-        self.slabs.len() + n <= MAX_SLABS
-    }
-
-    /// Whether [`Arena::slab_with_room`] finds room for `room` more triangles before the
-    /// next flush.
-    pub fn fits(&self, room: usize) -> bool {
-        self.last_open_has(room) || self.has_room_for(1)
-    }
-
-    fn last_open_has(&self, room: usize) -> bool {
-        self.open && self.slabs.last().is_some_and(|s| s.tris.len() + room <= SLAB_LEN)
-    }
-
-    /// The last slab if single draws fill it and it has room for `room` more triangles,
-    /// else a new one; its number and the triangles it has room for.
+    /// The slab single draws fill, with room for `room` more triangles: the last if it is
+    /// one, else a new one; with every slab in use, the first with room, which grows by
+    /// copying (a flush here would move the hierarchical-z statistics, and with them the
+    /// simulated device's figures, by how draws fall into slabs, which depends on the
+    /// thread count). Its number and the triangles it has room for.
     ///
     /// # Panics
-    /// If a new slab is needed and none is left (a caller bug: it checks [`Arena::fits`]
-    /// first).
+    /// If no slab has room: the arena then holds about 2³¹ triangles.
     pub fn slab_with_room(&mut self, room: usize) -> (usize, usize) {
-        if !self.last_open_has(room) {
-            assert!(self.has_room_for(1), "no slab left before a flush");
+        let open = self.open && self.slabs.last().is_some_and(|s| s.tris.len() + room <= SLAB_LEN);
+        let k = if open {
+            self.slabs.len() - 1
+        } else if self.slabs.len() < MAX_SLABS {
             let s = self.spare.pop().unwrap_or_default();
             self.slabs.push(s);
             self.open = true;
-        }
-        let k = self.slabs.len() - 1;
+            self.slabs.len() - 1
+        } else {
+            self.with_room(room)
+        };
         (k, SLAB_LEN - self.slabs[k].tris.len())
     }
 
@@ -98,19 +90,34 @@ impl Arena {
     }
 
     /// Takes a chunk's triangles (and shading) over as a new slab, leaving the chunk the
-    /// empty buffers of a spare one; its number.
+    /// empty buffers of a spare one; with every slab in use, copies them into the first
+    /// slab with room instead (see [`Arena::slab_with_room`]). The slab and where in it
+    /// the chunk starts.
     ///
     /// # Panics
-    /// If the chunk has more than [`SLAB_LEN`] triangles or no slab is left (caller bugs:
-    /// chunks are sized, and room checked, for this).
-    pub fn adopt(&mut self, tris: &mut Vec<ScreenTri>, shading: &mut Vec<Shading>) -> usize {
-        assert!(tris.len() <= SLAB_LEN && self.has_room_for(1), "chunk beyond the arena's slabs");
-        let mut s = self.spare.pop().unwrap_or_default();
-        std::mem::swap(&mut s.tris, tris);
-        std::mem::swap(&mut s.shading, shading);
-        self.slabs.push(s);
-        self.open = false;
-        self.slabs.len() - 1
+    /// If the chunk has more than [`SLAB_LEN`] triangles (a caller bug: chunks are sized
+    /// for this), or as [`Arena::slab_with_room`].
+    pub fn take(&mut self, tris: &mut Vec<ScreenTri>, shading: &mut Vec<Shading>) -> (usize, usize) {
+        assert!(tris.len() <= SLAB_LEN, "chunk beyond a slab");
+        if self.slabs.len() < MAX_SLABS {
+            let mut s = self.spare.pop().unwrap_or_default();
+            std::mem::swap(&mut s.tris, tris);
+            std::mem::swap(&mut s.shading, shading);
+            self.slabs.push(s);
+            self.open = false;
+            return (self.slabs.len() - 1, 0);
+        }
+        let k = self.with_room(tris.len());
+        let s = &mut self.slabs[k];
+        let first = s.tris.len();
+        s.tris.append(tris);
+        s.shading.append(shading);
+        (k, first)
+    }
+
+    /// The first slab with room for `room` more triangles.
+    fn with_room(&self, room: usize) -> usize {
+        self.slabs.iter().position(|s| s.tris.len() + room <= SLAB_LEN).expect("the draw arena is full")
     }
 
     /// Empties every slab, keeping the buffers: last first, so that the next frame's

@@ -15,7 +15,7 @@
 //! lets a triangle in front of every depth in the tile be written without depth reads.
 
 use crate::aabb::{Aabb, BOX_TRIANGLES};
-use crate::arena::{Arena, MAX_SLABS, SLAB_LEN};
+use crate::arena::{Arena, SLAB_LEN};
 use crate::block::Kernels;
 use crate::clip::{guard, outcode, ClipVertex, MAX_FAN};
 use crate::corner_bounds::{corner_bounds, CornerBounds};
@@ -335,11 +335,7 @@ impl Rasterizer {
         let mut start = 0;
         while start < n {
             // As many triangles as the slab has room for, each clipped into a whole fan.
-            let need = MAX_FAN * PART.min(n - start);
-            if !self.arena.fits(need) {
-                self.flush();
-            }
-            let (k, room) = self.arena.slab_with_room(need);
+            let (k, room) = self.arena.slab_with_room(MAX_FAN * PART.min(n - start));
             let part = start..(start + room / MAX_FAN).min(n);
             start = part.end;
             // Set up straight into the slab and bin each chunk while it is in cache.
@@ -365,14 +361,7 @@ impl Rasterizer {
         self.draws.extend(calls.iter().map(|_| Counts::default()));
         let ctx = self.context(cull_back);
         let (parts, chunks) = parts_and_chunks(calls);
-        // Each chunk's triangles become a slab of the arena: flushed first where they
-        // would not fit (a flush changes no result).
-        for batch in chunks.chunks(MAX_SLABS) {
-            if !self.arena.has_room_for(batch.len()) {
-                self.flush();
-            }
-            self.set_up_chunks(&ctx, calls, &parts, batch, base);
-        }
+        self.set_up_chunks(&ctx, calls, &parts, &chunks, base);
         (base..base + calls.len() as u32).map(DrawId).collect()
     }
 
@@ -423,9 +412,9 @@ impl Rasterizer {
     /// the entries of its tiles, so every tile's bin is the same as binning one triangle
     /// after the other (depth and id draws; the G-buffer keeps `distribute`).
     fn distribute_bands(&mut self, chunks: &mut [(SetUp, SetupScratch, ChunkBins)]) {
-        let mut slabs = Vec::with_capacity(chunks.len());
+        let mut places = Vec::with_capacity(chunks.len());
         for (out, _, _) in chunks.iter_mut() {
-            slabs.push(self.arena.adopt(&mut out.tris, &mut out.shading));
+            places.push(self.arena.take(&mut out.tris, &mut out.shading));
             self.stats += std::mem::take(&mut out.stats);
         }
         let tiles_x = self.tiles_x as usize;
@@ -433,9 +422,10 @@ impl Rasterizer {
         let band_rows = rows.div_ceil(rayon::current_num_threads().max(1)).max(1);
         self.bins.par_chunks_mut(band_rows * tiles_x).enumerate().for_each(|(b, band)| {
             let tiles = b * band_rows * tiles_x..b * band_rows * tiles_x + band.len();
-            for ((_, _, local), &slab) in chunks.iter().zip(&slabs) {
+            for ((_, _, local), &(slab, first)) in chunks.iter().zip(&places) {
                 for t in local.touched.iter().map(|&t| t as usize).filter(|t| tiles.contains(t)) {
-                    let items = local.bins[t].iter().map(|i| Item { item: Arena::index(slab, i.item as usize), ..*i });
+                    let items =
+                        local.bins[t].iter().map(|i| Item { item: Arena::index(slab, first + i.item as usize), ..*i });
                     band[t - tiles.start].extend(items);
                 }
             }
@@ -458,9 +448,9 @@ impl Rasterizer {
 
     /// Hands set-up triangles to the arena and bins them into the tiles, in order.
     fn distribute(&mut self, out: &mut SetUp) {
-        let slab = self.arena.adopt(&mut out.tris, &mut out.shading);
+        let (slab, first) = self.arena.take(&mut out.tris, &mut out.shading);
         let mut bins = Bins { bins: &mut self.bins, dirty: &mut self.dirty, tiles_x: self.tiles_x };
-        bins.add(&self.arena.slabs()[slab].tris, 0, slab);
+        bins.add(&self.arena.slabs()[slab].tris, first, slab);
         self.stats += std::mem::take(&mut out.stats);
     }
 

@@ -598,8 +598,8 @@ fn draw_many_gives_what_drawing_one_call_after_the_other_gives() {
 #[test]
 fn more_draw_calls_between_flushes_than_the_arena_has_slabs_give_what_drawing_one_by_one_gives() {
     // Each `draw_many` hands every chunk of its calls to a slab of the arena, and single
-    // draws fill a slab of their own: past 2^11 slabs without a flush, the rasterizer must
-    // flush first. Three times that many one-triangle calls, then a large draw (on one
+    // draws fill a slab of their own: past 2^11 slabs without a flush, both must copy into
+    // slabs with room. Three times that many one-triangle calls, then a large draw (on one
     // thread, where `draw` does not go through `draw_many`).
     let mut rng = Rng(5);
     let tri = |rng: &mut Rng| {
