@@ -74,11 +74,9 @@ impl Arena {
         let open = self.open && self.slabs.last().is_some_and(|s| s.tris.len() + room <= SLAB_LEN);
         let k = if open {
             self.slabs.len() - 1
-        } else if self.slabs.len() < MAX_SLABS {
-            let s = self.spare.pop().unwrap_or_default();
-            self.slabs.push(s);
+        } else if let Some(k) = self.push_spare() {
             self.open = true;
-            self.slabs.len() - 1
+            k
         } else {
             self.with_room(room)
         };
@@ -99,13 +97,12 @@ impl Arena {
     /// for this), or as [`Arena::slab_with_room`].
     pub fn take(&mut self, tris: &mut Vec<ScreenTri>, shading: &mut Vec<Shading>) -> (usize, usize) {
         assert!(tris.len() <= SLAB_LEN, "chunk beyond a slab");
-        if self.slabs.len() < MAX_SLABS {
-            let mut s = self.spare.pop().unwrap_or_default();
+        if let Some(k) = self.push_spare() {
+            let s = &mut self.slabs[k];
             std::mem::swap(&mut s.tris, tris);
             std::mem::swap(&mut s.shading, shading);
-            self.slabs.push(s);
             self.open = false;
-            return (self.slabs.len() - 1, 0);
+            return (k, 0);
         }
         let k = self.with_room(tris.len());
         let s = &mut self.slabs[k];
@@ -113,6 +110,15 @@ impl Arena {
         s.tris.append(tris);
         s.shading.append(shading);
         (k, first)
+    }
+
+    /// A new (emptied) slab while fewer than 2¹¹ are in use; its number.
+    fn push_spare(&mut self) -> Option<usize> {
+        (self.slabs.len() < MAX_SLABS).then(|| {
+            let s = self.spare.pop().unwrap_or_default();
+            self.slabs.push(s);
+            self.slabs.len() - 1
+        })
     }
 
     /// The first slab with room for `room` more triangles.
