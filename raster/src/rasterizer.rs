@@ -383,7 +383,11 @@ impl Rasterizer {
             pool.resize_with(n, Default::default);
         }
         let (tiles, tiles_x) = (self.tiles.len(), self.tiles_x);
-        chunks.par_iter().zip(pool[..n].par_iter_mut()).for_each(|(chunk, (out, scratch, local))| {
+        // One task a chunk, as for the tiles: rayon's default split hands each thread a
+        // few long runs of chunks, and a thread done early cannot take chunks from a run
+        // the other is in (the city: the setup's wall time 2.4 ms above half its work).
+        let tasks = chunks.par_iter().zip(pool[..n].par_iter_mut()).with_max_len(1);
+        tasks.for_each(|(chunk, (out, scratch, local))| {
             out.clear();
             local.clear(tiles);
             // Binned as set up, while the triangles are in this thread's cache (the
