@@ -40,6 +40,7 @@ pub mod gantt;
 pub mod golden;
 pub mod golden_figures;
 pub mod input;
+pub mod malloc_policy;
 pub mod obj;
 pub mod profiles;
 pub mod render;

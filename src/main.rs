@@ -7,5 +7,6 @@ fn main() -> ExitCode {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     }
+    vislab::malloc_policy::keep_freed_memory();
     vislab::cli::main()
 }

@@ -1,0 +1,28 @@
+//! How glibc's allocator keeps freed memory. A frame's large buffers (the frame read back,
+//! the draw calls, the setup's parts) are freed and allocated again every frame. Freed on
+//! rayon's worker threads, whose arenas hand top memory back to the system past a small
+//! dynamic threshold, they came back as fresh pages: in about half of the two-thread
+//! invocations of `vislab bench raster --only city`, ~1,100 page faults a frame, none on
+//! one thread (the lab notebook measures it). Fixed thresholds keep that memory in the
+//! process, so a frame reuses its pages; no result depends on it.
+
+/// Allocations at least this large are mapped on their own (glibc's largest allowed
+/// value on 64-bit systems, 32 MiB); smaller ones come from the arenas.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const MMAP_THRESHOLD: libc::c_int = 32 << 20;
+
+/// Free memory at the top of an arena is handed back only beyond this much.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const TRIM_THRESHOLD: libc::c_int = 1 << 30;
+
+/// Sets the thresholds (glibc only; elsewhere the allocator's own policy stays). Call it
+/// before any thread starts.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: `mallopt` only changes two parameters of the allocator; it is called
+    // before any other thread exists, and a refused value (return 0) leaves the default.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD);
+    }
+}
