@@ -1,10 +1,11 @@
 //! How glibc's allocator keeps freed memory. A frame's large buffers (the frame read back,
 //! the draw calls, the setup's parts) are freed and allocated again every frame. Freed on
 //! rayon's worker threads, whose arenas hand top memory back to the system past a small
-//! dynamic threshold, they came back as fresh pages: in about half of the two-thread
-//! invocations of `vislab bench raster --only city`, ~1,100 page faults a frame, none on
-//! one thread (the lab notebook measures it). Fixed thresholds keep that memory in the
-//! process, so a frame reuses its pages; no result depends on it.
+//! dynamic threshold, they came back as fresh pages: in 19 of 30 invocations of
+//! `vislab bench raster --threads 2 --only city`, up to 60,700 page faults instead of
+//! 21,600 (about 1,800 more a frame), and the frame 1.22× slower; on one thread, none
+//! after the first frames (the lab notebook has the measurements). Fixed thresholds keep
+//! that memory in the process, so a frame reuses its pages; no result depends on it.
 
 /// Allocations at least this large are mapped on their own (glibc's largest allowed
 /// value on 64-bit systems, 32 MiB); smaller ones come from the arenas.
