@@ -7,8 +7,9 @@
 //! after the first frames (the lab notebook has the measurements). Fixed thresholds keep
 //! that memory in the process, so a frame reuses its pages; no result depends on it.
 
-/// Allocations at least this large are mapped on their own (glibc's largest allowed
-/// value on 64-bit systems, 32 MiB); smaller ones come from the arenas.
+/// Allocations at least this large are mapped on their own, smaller ones come from the
+/// arenas: 32 MiB, the most glibc's own dynamic threshold rises to on 64-bit systems, and
+/// above a 1080p frame's largest buffers (normals and motion, 25 MB each).
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 const MMAP_THRESHOLD: libc::c_int = 32 << 20;
 
@@ -16,12 +17,12 @@ const MMAP_THRESHOLD: libc::c_int = 32 << 20;
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 const TRIM_THRESHOLD: libc::c_int = 1 << 30;
 
-/// Sets the thresholds (glibc only; elsewhere the allocator's own policy stays). Call it
-/// before any thread starts.
+/// Sets the thresholds (glibc only; elsewhere the allocator's own policy stays). Called
+/// first in `main`, so every arena and allocation of the run follows them.
 pub fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: `mallopt` only changes two parameters of the allocator; it is called
-    // before any other thread exists, and a refused value (return 0) leaves the default.
+    // SAFETY: `mallopt` is thread-safe (it takes the allocator's lock) and only changes two
+    // of its parameters; a refused value (return 0) leaves that parameter as it was.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD);
         libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD);
