@@ -2,7 +2,7 @@
 //! the draw calls, the setup's parts) are freed and allocated again every frame. Freed on
 //! rayon's worker threads, whose arenas hand top memory back to the system past a small
 //! dynamic threshold, they came back as fresh pages: in 19 of 30 invocations of
-//! `vislab bench raster --threads 2 --only city`, up to 60,700 page faults instead of
+//! `vislab bench raster --threads 2 --only city`, up to 60,800 page faults instead of
 //! 21,600 (about 1,800 more a frame), and the frame 1.22× slower; on one thread, none
 //! after the first frames (the lab notebook has the measurements). Fixed thresholds keep
 //! that memory in the process, so a frame reuses its pages; no result depends on it.
@@ -17,8 +17,8 @@ const MMAP_THRESHOLD: libc::c_int = 32 << 20;
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 const TRIM_THRESHOLD: libc::c_int = 1 << 30;
 
-/// Sets the thresholds (glibc only; elsewhere the allocator's own policy stays). Called
-/// first in `main`, so every arena and allocation of the run follows them.
+/// Sets the thresholds (glibc only; elsewhere the allocator's own policy stays). Called at
+/// the start of `main`, before any thread, so every arena and allocation follows them.
 pub fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: `mallopt` is thread-safe (it takes the allocator's lock) and only changes two
