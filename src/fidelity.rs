@@ -112,15 +112,21 @@ pub fn cull_wgpu(
     )?;
     for (n, v) in &algorithms {
         crate::say!(
-            "{n:<8} frame time r = {:.3}, simulated/measured = {:.3}; queries r = {:.3}; state changes r = {:.3}",
-            v["frame_ms"]["pearson_r"].as_f64().unwrap_or(f64::NAN),
-            v["frame_ms"]["mean_ratio"].as_f64().unwrap_or(f64::NAN),
-            v["queries"]["pearson_r"].as_f64().unwrap_or(f64::NAN),
-            v["state_changes"]["pearson_r"].as_f64().unwrap_or(f64::NAN)
+            "{n:<8} frame time r = {}, simulated/measured = {}; queries r = {}; state changes r = {}",
+            figure(&v["frame_ms"]["pearson_r"]),
+            figure(&v["frame_ms"]["mean_ratio"]),
+            figure(&v["queries"]["pearson_r"]),
+            figure(&v["state_changes"]["pearson_r"])
         );
     }
     crate::say!("wrote summary.json, frames.csv, charts, sim/ and fidelity.json to {}", out.root().display());
     Ok(json!({"fidelity": fidelity, "measured": mean_frame_ms(&real), "simulated": mean_frame_ms(&sim)}))
+}
+
+/// A figure of fidelity.json for the terminal: JSON writes an undefined one (a series that
+/// stays constant, such as VFC's zero queries) as null.
+fn figure(v: &Value) -> String {
+    v.as_f64().map_or_else(|| "undefined (a constant series)".into(), |x| format!("{x:.3}"))
 }
 
 fn mean_frame_ms(rows: &[Vec<FrameRow>]) -> Vec<f64> {
@@ -185,7 +191,7 @@ pub fn cross_check(
 
 #[cfg(test)]
 mod tests {
-    use super::pearson;
+    use super::{figure, pearson};
 
     #[test]
     fn pearson_is_one_for_a_line_and_minus_one_for_its_mirror() {
@@ -195,5 +201,13 @@ mod tests {
         assert!((pearson(&a, &b) - 1.0).abs() < 1e-12);
         assert!((pearson(&a, &c) + 1.0).abs() < 1e-12);
         assert!(pearson(&a, &[2.0; 4]).is_nan());
+    }
+
+    #[test]
+    fn a_constant_series_reads_as_undefined_not_nan() {
+        // What fidelity.json holds for VFC's queries (none in either run) and for a figure.
+        let undefined = serde_json::to_value(pearson(&[0.0; 3], &[0.0; 3])).unwrap();
+        assert_eq!(figure(&undefined), "undefined (a constant series)");
+        assert_eq!(figure(&serde_json::json!(0.46210)), "0.462");
     }
 }
