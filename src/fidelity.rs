@@ -123,10 +123,11 @@ pub fn cull_wgpu(
     Ok(json!({"fidelity": fidelity, "measured": mean_frame_ms(&real), "simulated": mean_frame_ms(&sim)}))
 }
 
-/// A figure of fidelity.json for the terminal: JSON writes an undefined one (a series that
-/// stays constant, such as VFC's zero queries) as null.
+/// A figure of fidelity.json for the terminal. JSON writes an undefined one as null: the
+/// correlation of a series that stays constant (VFC issues no queries), or a ratio of two
+/// zero means.
 fn figure(v: &Value) -> String {
-    v.as_f64().map_or_else(|| "undefined (a constant series)".into(), |x| format!("{x:.3}"))
+    v.as_f64().map_or_else(|| "undefined".into(), |x| format!("{x:.3}"))
 }
 
 fn mean_frame_ms(rows: &[Vec<FrameRow>]) -> Vec<f64> {
@@ -204,10 +205,10 @@ mod tests {
     }
 
     #[test]
-    fn a_constant_series_reads_as_undefined_not_nan() {
+    fn an_undefined_figure_reads_as_undefined_not_nan() {
         // What fidelity.json holds for VFC's queries (none in either run) and for a figure.
         let undefined = serde_json::to_value(pearson(&[0.0; 3], &[0.0; 3])).unwrap();
-        assert_eq!(figure(&undefined), "undefined (a constant series)");
+        assert_eq!(figure(&undefined), "undefined");
         assert_eq!(figure(&serde_json::json!(0.46210)), "0.462");
     }
 }
