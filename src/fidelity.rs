@@ -123,9 +123,9 @@ pub fn cull_wgpu(
     Ok(json!({"fidelity": fidelity, "measured": mean_frame_ms(&real), "simulated": mean_frame_ms(&sim)}))
 }
 
-/// A figure of fidelity.json for the terminal. JSON writes an undefined one as null: the
-/// correlation of a series that stays constant (VFC issues no queries), or a ratio of two
-/// zero means.
+/// A figure of fidelity.json for the terminal. JSON writes one that is not finite as null:
+/// the correlation of a series that stays constant (VFC issues no queries), or a ratio
+/// over a measured mean of zero.
 fn figure(v: &Value) -> String {
     v.as_f64().map_or_else(|| "undefined".into(), |x| format!("{x:.3}"))
 }
@@ -209,6 +209,8 @@ mod tests {
         // What fidelity.json holds for VFC's queries (none in either run) and for a figure.
         let undefined = serde_json::to_value(pearson(&[0.0; 3], &[0.0; 3])).unwrap();
         assert_eq!(figure(&undefined), "undefined");
+        // A ratio over a zero mean: infinite, which JSON also writes as null.
+        assert_eq!(figure(&serde_json::to_value(1.0 / 0.0f64).unwrap()), "undefined");
         assert_eq!(figure(&serde_json::json!(0.46210)), "0.462");
     }
 }
